@@ -1,0 +1,81 @@
+"""One wording for bad input, everywhere in the package.
+
+Every check raises :class:`InputError` (a ``ValueError``) whose message names the
+parameter, says what is allowed and shows what was received. The CLI prints that one
+line and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any
+
+
+class InputError(ValueError):
+    """A value given by the user is out of range or of the wrong kind."""
+
+
+def check_option(name: str, value: Any, allowed: Iterable[Any]) -> Any:
+    """Return ``value`` if it is one of ``allowed``, else raise :class:`InputError`."""
+    allowed = list(allowed)
+    if value not in allowed:
+        choices = ", ".join(repr(a) for a in allowed)
+        raise InputError(f"{name} must be one of {choices}; got {value!r}.")
+    return value
+
+
+def check_int(
+    name: str, value: Any, *, min_value: int | None = None, max_value: int | None = None
+) -> int:
+    """Return ``value`` as an int within ``[min_value, max_value]``, else raise."""
+    if isinstance(value, bool) or not isinstance(value, (int,)) and not (
+        hasattr(value, "__index__")
+    ):
+        raise InputError(f"{name} must be an integer; got {value!r}.")
+    value = int(value)
+    _check_range(name, value, min_value, max_value)
+    return value
+
+
+def check_float(
+    name: str,
+    value: Any,
+    *,
+    min_value: float | None = None,
+    max_value: float | None = None,
+    min_inclusive: bool = True,
+    max_inclusive: bool = True,
+) -> float:
+    """Return ``value`` as a finite float within the given bounds, else raise."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a number; got {value!r}.") from None
+    if not math.isfinite(value):
+        raise InputError(f"{name} must be finite; got {value!r}.")
+    low_bad = min_value is not None and (
+        value < min_value or (not min_inclusive and value == min_value)
+    )
+    high_bad = max_value is not None and (
+        value > max_value or (not max_inclusive and value == max_value)
+    )
+    if low_bad or high_bad:
+        lo = "-inf" if min_value is None else f"{min_value:g}"
+        hi = "inf" if max_value is None else f"{max_value:g}"
+        lb = "[" if min_inclusive else "("
+        rb = "]" if max_inclusive else ")"
+        raise InputError(f"{name} must lie in {lb}{lo}, {hi}{rb}; got {value:g}.")
+    return value
+
+
+def check_fraction(name: str, value: Any) -> float:
+    """Return ``value`` as a float in [0, 1], else raise."""
+    return check_float(name, value, min_value=0.0, max_value=1.0)
+
+
+def _check_range(name: str, value: int, lo: int | None, hi: int | None) -> None:
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        lo_s = "-inf" if lo is None else str(lo)
+        hi_s = "inf" if hi is None else str(hi)
+        raise InputError(f"{name} must lie in [{lo_s}, {hi_s}]; got {value}.")

@@ -1,0 +1,356 @@
+"""The run store: one SQLite file per run directory, every trial committed as it happens.
+
+Tables
+------
+``meta``
+    ``schema_version``, the neurocoach version that created the file, the creation time.
+``runs``
+    One row per run: its kind (``"seed000"``), the JSON config, ``rng_seed``, status.
+``sessions``
+    A unit of work within a run, named by ``phase`` (``"teaching"``, ``"test"``,
+    ``"coaching"``...), ``participant`` and ``state``; ``completed`` is set when its last
+    trial is in.
+``trials``
+    One row per throw: state, action index, the true outcome and miss distance, the
+    decoded events (ERD/ERS detected, ErrP probability and decision), the reward the
+    learner received (NULL when the trial was not used) and the continuous throw
+    parameters as JSON. ``(session_id, trial_index)`` is unique, so a trial can never be
+    counted twice.
+``checkpoints``
+    Snapshots of learner state (``numpy.savez`` bytes) taken at session ends. The trial
+    log is the source of truth; a checkpoint is only a speed-up for resuming.
+
+The file is opened in WAL mode. :func:`open_existing` checks a store read-only before
+anything writes to it, so a corrupt file or one from a newer schema is reported and left
+exactly as it was.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+import sqlite3
+from collections.abc import Iterator
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from neurocoach import __version__
+from neurocoach._validate import InputError
+
+logger = logging.getLogger(__name__)
+
+SCHEMA_VERSION = 1
+STORE_FILENAME = "run.sqlite"
+
+_SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE runs (
+    run_id INTEGER PRIMARY KEY,
+    kind TEXT NOT NULL,
+    config_json TEXT NOT NULL,
+    rng_seed INTEGER NOT NULL,
+    status TEXT NOT NULL,
+    created_at TEXT NOT NULL
+);
+CREATE TABLE sessions (
+    session_id INTEGER PRIMARY KEY,
+    run_id INTEGER NOT NULL REFERENCES runs(run_id),
+    phase TEXT NOT NULL,
+    participant TEXT NOT NULL,
+    state INTEGER NOT NULL,
+    config_json TEXT NOT NULL,
+    completed INTEGER NOT NULL DEFAULT 0,
+    UNIQUE (run_id, phase, participant, state)
+);
+CREATE TABLE trials (
+    trial_id INTEGER PRIMARY KEY,
+    session_id INTEGER NOT NULL REFERENCES sessions(session_id),
+    trial_index INTEGER NOT NULL,
+    state INTEGER NOT NULL,
+    action INTEGER,
+    success INTEGER NOT NULL,
+    miss_radial_m REAL,
+    erd_detected INTEGER,
+    errp_probability REAL,
+    errp_detected INTEGER,
+    reward REAL,
+    params_json TEXT NOT NULL,
+    UNIQUE (session_id, trial_index)
+);
+CREATE TABLE checkpoints (
+    checkpoint_id INTEGER PRIMARY KEY,
+    run_id INTEGER NOT NULL REFERENCES runs(run_id),
+    name TEXT NOT NULL,
+    n_trials INTEGER NOT NULL,
+    blob BLOB NOT NULL,
+    UNIQUE (run_id, name)
+);
+"""
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One stored throw. ``reward`` is None when the learner did not use the trial."""
+
+    session_id: int
+    trial_index: int
+    state: int
+    action: int | None
+    success: bool
+    miss_radial_m: float | None
+    erd_detected: bool | None
+    errp_probability: float | None
+    errp_detected: bool | None
+    reward: float | None
+    params: dict[str, Any]
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+class RunStore:
+    """A run's SQLite store. Create with :func:`create` or :func:`open_existing`."""
+
+    def __init__(self, connection: sqlite3.Connection, path: Path) -> None:
+        self._db = connection
+        self.path = path
+
+    # --------------------------------------------------------------- runs
+    def add_run(self, kind: str, config: dict[str, Any], rng_seed: int) -> int:
+        with self._db:
+            cur = self._db.execute(
+                "INSERT INTO runs (kind, config_json, rng_seed, status, created_at) "
+                "VALUES (?, ?, ?, 'running', ?)",
+                (kind, json.dumps(config, sort_keys=True), int(rng_seed), _now()),
+            )
+        return int(cur.lastrowid)
+
+    def run(self) -> dict[str, Any]:
+        """Return the (single) run of this store: kind, config, rng_seed, status."""
+        row = self._db.execute(
+            "SELECT run_id, kind, config_json, rng_seed, status FROM runs ORDER BY run_id"
+        ).fetchone()
+        if row is None:
+            raise InputError(f"{self.path} holds no run; start a new one with --out.")
+        return {
+            "run_id": row[0], "kind": row[1], "config": json.loads(row[2]),
+            "rng_seed": row[3], "status": row[4],
+        }
+
+    def set_status(self, run_id: int, status: str) -> None:
+        with self._db:
+            self._db.execute("UPDATE runs SET status = ? WHERE run_id = ?", (status, run_id))
+
+    # ----------------------------------------------------------- sessions
+    def session(
+        self, run_id: int, phase: str, participant: str, state: int, config: dict[str, Any]
+    ) -> tuple[int, bool]:
+        """Return ``(session_id, completed)``, creating the session if it is new."""
+        row = self._db.execute(
+            "SELECT session_id, completed FROM sessions WHERE run_id = ? AND phase = ? "
+            "AND participant = ? AND state = ?",
+            (run_id, phase, participant, int(state)),
+        ).fetchone()
+        if row is not None:
+            return int(row[0]), bool(row[1])
+        with self._db:
+            cur = self._db.execute(
+                "INSERT INTO sessions (run_id, phase, participant, state, config_json) "
+                "VALUES (?, ?, ?, ?, ?)",
+                (run_id, phase, participant, int(state), json.dumps(config, sort_keys=True)),
+            )
+        return int(cur.lastrowid), False
+
+    def complete_session(self, session_id: int) -> None:
+        with self._db:
+            self._db.execute(
+                "UPDATE sessions SET completed = 1 WHERE session_id = ?", (session_id,)
+            )
+
+    # ------------------------------------------------------------- trials
+    def add_trial(self, trial: Trial) -> None:
+        """Insert and commit one trial; raises if that trial index is already stored."""
+        with self._db:
+            self._db.execute(
+                "INSERT INTO trials (session_id, trial_index, state, action, success, "
+                "miss_radial_m, erd_detected, errp_probability, errp_detected, reward, "
+                "params_json) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (
+                    trial.session_id, trial.trial_index, trial.state,
+                    None if trial.action is None else int(trial.action),
+                    int(trial.success), _nullable_float(trial.miss_radial_m),
+                    _nullable_int(trial.erd_detected),
+                    _nullable_float(trial.errp_probability),
+                    _nullable_int(trial.errp_detected), _nullable_float(trial.reward),
+                    json.dumps(trial.params, sort_keys=True),
+                ),
+            )
+
+    def trials(self, session_id: int) -> list[Trial]:
+        """Return a session's trials in trial order."""
+        rows = self._db.execute(
+            "SELECT session_id, trial_index, state, action, success, miss_radial_m, "
+            "erd_detected, errp_probability, errp_detected, reward, params_json "
+            "FROM trials WHERE session_id = ? ORDER BY trial_index",
+            (session_id,),
+        ).fetchall()
+        return [_trial_from_row(r) for r in rows]
+
+    def iter_trials(self, run_id: int, phase: str) -> Iterator[tuple[str, Trial]]:
+        """Yield ``(participant, trial)`` of a phase in session then trial order."""
+        rows = self._db.execute(
+            "SELECT s.participant, t.session_id, t.trial_index, t.state, t.action, "
+            "t.success, t.miss_radial_m, t.erd_detected, t.errp_probability, "
+            "t.errp_detected, t.reward, t.params_json FROM trials t JOIN sessions s "
+            "ON s.session_id = t.session_id WHERE s.run_id = ? AND s.phase = ? "
+            "ORDER BY s.session_id, t.trial_index",
+            (run_id, phase),
+        )
+        for row in rows:
+            yield row[0], _trial_from_row(row[1:])
+
+    def count_trials(self, run_id: int, phase: str | None = None) -> int:
+        query = (
+            "SELECT COUNT(*) FROM trials t JOIN sessions s ON s.session_id = t.session_id "
+            "WHERE s.run_id = ?"
+        )
+        args: tuple[Any, ...] = (run_id,)
+        if phase is not None:
+            query += " AND s.phase = ?"
+            args += (phase,)
+        return int(self._db.execute(query, args).fetchone()[0])
+
+    # -------------------------------------------------------- checkpoints
+    def save_checkpoint(
+        self, run_id: int, name: str, n_trials: int, arrays: dict[str, np.ndarray]
+    ) -> None:
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **arrays)
+        with self._db:
+            self._db.execute(
+                "INSERT OR REPLACE INTO checkpoints (run_id, name, n_trials, blob) "
+                "VALUES (?, ?, ?, ?)",
+                (run_id, name, int(n_trials), buffer.getvalue()),
+            )
+
+    def load_checkpoint(self, run_id: int, name: str) -> tuple[int, dict[str, np.ndarray]] | None:
+        row = self._db.execute(
+            "SELECT n_trials, blob FROM checkpoints WHERE run_id = ? AND name = ?",
+            (run_id, name),
+        ).fetchone()
+        if row is None:
+            return None
+        with np.load(io.BytesIO(row[1])) as data:
+            return int(row[0]), {k: data[k] for k in data.files}
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> RunStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _nullable_float(value: float | None) -> float | None:
+    return None if value is None else float(value)
+
+
+def _nullable_int(value: bool | None) -> int | None:
+    return None if value is None else int(bool(value))
+
+
+def _nullable_bool(value: int | None) -> bool | None:
+    return None if value is None else bool(value)
+
+
+def _trial_from_row(row: tuple[Any, ...]) -> Trial:
+    return Trial(
+        session_id=row[0], trial_index=row[1], state=row[2], action=row[3],
+        success=bool(row[4]), miss_radial_m=row[5], erd_detected=_nullable_bool(row[6]),
+        errp_probability=row[7], errp_detected=_nullable_bool(row[8]), reward=row[9],
+        params=json.loads(row[10]),
+    )
+
+
+def _connect(path: Path) -> sqlite3.Connection:
+    db = sqlite3.connect(path, isolation_level="DEFERRED")
+    db.execute("PRAGMA journal_mode=WAL")
+    db.execute("PRAGMA synchronous=NORMAL")
+    db.execute("PRAGMA foreign_keys=ON")
+    return db
+
+
+def create(run_dir: Path) -> RunStore:
+    """Create a new store in ``run_dir`` (which must not already hold one)."""
+    path = Path(run_dir) / STORE_FILENAME
+    if path.exists():
+        raise InputError(f"{path} already exists; choose a new --out or use --resume.")
+    db = _connect(path)
+    with db:
+        db.executescript(_SCHEMA)
+        db.executemany(
+            "INSERT INTO meta (key, value) VALUES (?, ?)",
+            [("schema_version", str(SCHEMA_VERSION)), ("neurocoach_version", __version__),
+             ("created_at", _now())],
+        )
+    return RunStore(db, path)
+
+
+def check_existing(run_dir: Path) -> Path:
+    """Check, without writing, that ``run_dir`` holds a store this version can use.
+
+    Returns the store's path. Raises :class:`InputError` for a directory that is not a
+    run, a file that is not a SQLite database or lacks neurocoach's tables, or a schema
+    newer than this version knows.
+    """
+    run_dir = Path(run_dir)
+    path = run_dir / STORE_FILENAME
+    if not run_dir.is_dir():
+        raise InputError(f"--resume {run_dir}: no such directory; give a run directory.")
+    if not path.is_file():
+        raise InputError(
+            f"--resume {run_dir}: not a run directory (no {STORE_FILENAME}); "
+            "give a directory written by 'neurocoach demo --out'."
+        )
+    sidecars = [path.with_name(path.name + suffix) for suffix in ("-wal", "-shm")]
+    existed = [p.exists() for p in sidecars]
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        try:
+            rows = dict(db.execute("SELECT key, value FROM meta").fetchall())
+            db.execute("SELECT COUNT(*) FROM trials").fetchone()
+        finally:
+            db.close()
+            for sidecar, was_there in zip(sidecars, existed):
+                # a read-only reader of a WAL database leaves index files it made
+                if not was_there and sidecar.exists():
+                    sidecar.unlink()
+    except sqlite3.DatabaseError as err:
+        raise InputError(
+            f"{path} is not a readable neurocoach run store ({err}); it was left "
+            "untouched: start a new run with --out."
+        ) from None
+    try:
+        version = int(rows["schema_version"])
+    except (KeyError, ValueError):
+        raise InputError(f"{path} has no schema version; it is not a neurocoach store.") from None
+    if version > SCHEMA_VERSION:
+        raise InputError(
+            f"{path} has schema version {version}, newer than this neurocoach "
+            f"({__version__}) reads (<= {SCHEMA_VERSION}); upgrade neurocoach to resume it."
+        )
+    return path
+
+
+def open_existing(run_dir: Path) -> RunStore:
+    """Open the store of ``run_dir`` for resuming, after :func:`check_existing`."""
+    path = check_existing(run_dir)
+    return RunStore(_connect(path), path)

@@ -1,0 +1,96 @@
+"""The run store: trials committed one by one, bad stores refused without a write."""
+
+import hashlib
+import sqlite3
+
+import numpy as np
+import pytest
+
+from neurocoach._validate import InputError
+from neurocoach.store import run_store
+from neurocoach.store.run_store import Trial
+
+
+def make_trial(session_id, index, reward=1.0):
+    return Trial(session_id, index, state=3, action=17, success=True, miss_radial_m=0.1,
+                 erd_detected=True, errp_probability=0.2, errp_detected=False,
+                 reward=reward, params={"q": [0.1, 0.2]})
+
+
+def digest(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_trials_round_trip_and_survive_reopening(tmp_path):
+    store = run_store.create(tmp_path)
+    run_id = store.add_run("seed000", {"size": "small"}, rng_seed=5)
+    sid, done = store.session(run_id, "teaching", "expert-0", 3, {"tilt_rad": 0.1})
+    assert not done
+    store.add_trial(make_trial(sid, 0))
+    store.add_trial(make_trial(sid, 1, reward=None))
+    store.close()
+    store = run_store.open_existing(tmp_path)
+    assert store.run()["rng_seed"] == 5
+    assert store.session(run_id, "teaching", "expert-0", 3, {}) == (sid, False)
+    trials = store.trials(sid)
+    assert [t.trial_index for t in trials] == [0, 1]
+    assert trials[0] == make_trial(sid, 0)
+    assert trials[1].reward is None
+    assert store.count_trials(run_id, "teaching") == 2
+
+
+def test_a_trial_cannot_be_stored_twice(tmp_path):
+    store = run_store.create(tmp_path)
+    run_id = store.add_run("seed000", {}, 0)
+    sid, _ = store.session(run_id, "teaching", "e", 0, {})
+    store.add_trial(make_trial(sid, 0))
+    with pytest.raises(sqlite3.IntegrityError):
+        store.add_trial(make_trial(sid, 0))
+    assert store.count_trials(run_id) == 1
+
+
+def test_checkpoints_round_trip(tmp_path):
+    store = run_store.create(tmp_path)
+    run_id = store.add_run("seed000", {}, 0)
+    store.save_checkpoint(run_id, "expert-0", 12, {"a": np.arange(4)})
+    n, arrays = store.load_checkpoint(run_id, "expert-0")
+    assert n == 12
+    np.testing.assert_array_equal(arrays["a"], np.arange(4))
+    assert store.load_checkpoint(run_id, "expert-1") is None
+
+
+def test_a_second_store_is_never_created_over_the_first(tmp_path):
+    run_store.create(tmp_path).close()
+    before = digest(tmp_path / run_store.STORE_FILENAME)
+    with pytest.raises(InputError, match="already exists"):
+        run_store.create(tmp_path)
+    assert digest(tmp_path / run_store.STORE_FILENAME) == before
+
+
+def test_a_corrupt_store_is_reported_and_left_untouched(tmp_path):
+    path = tmp_path / run_store.STORE_FILENAME
+    path.write_bytes(b"not a database" * 100)
+    with pytest.raises(InputError, match="not a readable neurocoach run store"):
+        run_store.open_existing(tmp_path)
+    assert path.read_bytes() == b"not a database" * 100
+    assert sorted(p.name for p in tmp_path.iterdir()) == [run_store.STORE_FILENAME]
+
+
+def test_a_store_from_a_newer_schema_is_refused_and_left_untouched(tmp_path):
+    run_store.create(tmp_path).close()
+    path = tmp_path / run_store.STORE_FILENAME
+    db = sqlite3.connect(path)
+    with db:
+        db.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
+    db.close()
+    before = digest(path)
+    with pytest.raises(InputError, match="schema version 99, newer"):
+        run_store.open_existing(tmp_path)
+    assert digest(path) == before
+
+
+def test_a_directory_without_a_store_is_not_a_run(tmp_path):
+    with pytest.raises(InputError, match="not a run directory"):
+        run_store.open_existing(tmp_path)
+    with pytest.raises(InputError, match="no such directory"):
+        run_store.open_existing(tmp_path / "missing")

@@ -1,0 +1,91 @@
+"""Run directories: created fresh, never overwritten; results written whole or not at all."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from datetime import datetime
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from neurocoach._validate import InputError
+
+RESULTS_FILENAME = "results.json"
+_PACKAGES = ("neurocoach", "numpy", "scipy", "scikit-learn", "mne", "PyWavelets",
+             "gymnasium", "mujoco", "dm-control", "gymnasium-robotics", "matplotlib")
+
+
+def new_run_dir(out: Path | None, prefix: str) -> Path:
+    """Create and return the run directory.
+
+    ``out`` may name a directory that does not exist yet or an empty one; a directory
+    that holds anything is refused, so nothing is ever overwritten. Without ``out`` a
+    fresh ``runs/<prefix>-<timestamp>`` is made.
+    """
+    if out is None:
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        out = Path("runs") / f"{prefix}-{stamp}"
+        n = 1
+        while out.exists():
+            n += 1
+            out = Path("runs") / f"{prefix}-{stamp}-{n}"
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} is a file; give a new or empty directory.")
+    if out.is_dir() and any(out.iterdir()):
+        raise InputError(
+            f"--out {out} already holds files; choose a new directory, or continue a "
+            "stopped run with --resume."
+        )
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _finite(value: Any) -> Any:
+    """Replace NaN and infinities (not JSON) by None, recursively."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
+def write_json_exclusive(path: Path, data: dict[str, Any]) -> None:
+    """Write ``data`` to ``path`` atomically; refuse if ``path`` exists.
+
+    The JSON goes to a temporary file in the same directory, which is then linked to
+    ``path`` (an operation that fails if ``path`` exists), so a reader sees either no
+    file or the whole file.
+    """
+    path = Path(path)
+    if path.exists():
+        raise InputError(f"{path} already exists; it is never overwritten.")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as handle:
+            json.dump(_finite(data), handle, indent=2, sort_keys=True, allow_nan=False)
+            handle.write("\n")
+            handle.flush()
+            os.fsync(handle.fileno())
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            raise InputError(f"{path} already exists; it is never overwritten.") from None
+    finally:
+        os.unlink(tmp)
+
+
+def versions() -> dict[str, str]:
+    """Return the installed versions of the packages a result depends on."""
+    out = {}
+    for name in _PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out

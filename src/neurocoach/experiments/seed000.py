@@ -1,0 +1,468 @@
+"""Seed 000's closed loop, end to end, on simulated people, EEG and physics.
+
+Phases, each a function of the config and the run's random streams:
+
+1. **panel** -- the experts (throwing style, skill) and their brains (EEG subjects).
+2. **calibration** -- the offline phase: experts throw, EEG is recorded, the ERD/ERS
+   and ErrP detectors are cross-validated (5-fold) and then fitted on all of it. The
+   calibration throws also fix the feasible range of each of the 18 action dimensions,
+   which the quantiser cuts into ``bins_per_dim`` equal intervals.
+3. **teaching** -- the online phase: for each expert and each of the 36 states a
+   session of throws; every throw is detected (ERD/ERS), judged (ErrP: penalty; none:
+   reward; no ERD/ERS: unused) and the expert's automaton updated; each trial is
+   committed to the run store when it happens. The experts' SAPMs are averaged.
+4. **test** -- the robot plans the best visited action of each state and throws it
+   ``robot_throws_per_state`` times through the same arm model with execution noise.
+5. **coaching** -- simulated children imitate the robot's planned throw and a human
+   expert's own throws, over sessions.
+
+Randomness: one ``SeedSequence(rng_seed)`` per run; every stream is a child keyed by
+``(phase, participant, state, ...)`` through ``spawn_key``, so a resumed run draws what an
+uninterrupted one draws, whatever was already done.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from neurocoach._validate import InputError, check_int, check_option
+from neurocoach.bci.feedback import FeedbackDecoder
+from neurocoach.eeg import detectors as det
+from neurocoach.eeg.simulate import DEFAULT_PARAMS, EEGSimulatorParams, draw_subject, simulate_trials
+from neurocoach.learn.automaton import PLANNING, RULES, LearningAutomaton
+from neurocoach.learn.quantise import ActionQuantiser
+from neurocoach.people.throwers import (
+    ExpertThrower,
+    Throw,
+    Trainee,
+    enact,
+    make_expert_panel,
+)
+from neurocoach.robot.throw_library import ThrowLibrary, plan_actions
+from neurocoach.store.run_store import RunStore, Trial
+from neurocoach.world.ring_throw import (
+    DEFAULT_GEOMETRY,
+    N_STATES,
+    RingConfiguration,
+    draw_configurations,
+    simulate_throws,
+)
+
+logger = logging.getLogger(__name__)
+
+SIZES = ("small", "paper")
+KIND = "seed000"
+
+_PANEL, _CALIBRATION, _TEACHING, _TEST, _COACHING = range(5)
+
+
+@dataclass(frozen=True)
+class Seed000Config:
+    """Every parameter of a seed-000 run.
+
+    Parameters
+    ----------
+    size : {"small", "paper"}
+        The preset the other defaults come from (see :data:`PRESETS`).
+    n_experts : int
+        Expert throwers (seed 000: 10).
+    throws_per_session : int
+        Throws in each expert's session at one state (seed 000: 50).
+    n_calibration_trials : int
+        Offline calibration throws, pooled over experts (seed 000: 18,000).
+    robot_throws_per_state : int
+        Test-phase throws by the robot per state (seed 000: 50).
+    n_trainees : int
+        Simulated children (seed 000: 20).
+    coaching_throws_per_session : int
+        Throws per child, coaching condition and session (seed 000: 50); one session
+        per state, in an order drawn per child.
+    bins_per_dim : int
+        Quantisation intervals per action dimension (seed 000: 2, 2**18 actions).
+    rule : str
+        Automaton update rule (:data:`neurocoach.learn.automaton.RULES`).
+    planning : {"probability", "reward"}
+        Plan by the highest probability (II.D) or the highest cumulative reward (IV.B).
+    alpha, reward, penalty : float
+        Automaton constants (seed 000: 0.05, +0.01, -0.01).
+    """
+
+    size: str = "small"
+    n_experts: int = 4
+    throws_per_session: int = 20
+    n_calibration_trials: int = 400
+    robot_throws_per_state: int = 50
+    n_trainees: int = 4
+    coaching_throws_per_session: int = 10
+    bins_per_dim: int = 2
+    rule: str = "normalised"
+    planning: str = "probability"
+    alpha: float = 0.05
+    reward: float = 0.01
+    penalty: float = -0.01
+
+    def __post_init__(self) -> None:
+        check_option("size", self.size, SIZES)
+        check_int("n_experts", self.n_experts, min_value=1, max_value=1000)
+        check_int("throws_per_session", self.throws_per_session, min_value=1)
+        check_int("n_calibration_trials", self.n_calibration_trials, min_value=20)
+        check_int("robot_throws_per_state", self.robot_throws_per_state, min_value=1)
+        check_int("n_trainees", self.n_trainees, min_value=0)
+        check_int("coaching_throws_per_session", self.coaching_throws_per_session, min_value=1)
+        check_int("bins_per_dim", self.bins_per_dim, min_value=1, max_value=3)
+        check_option("rule", self.rule, RULES)
+        check_option("planning", self.planning, PLANNING)
+
+    @classmethod
+    def preset(cls, size: str, **overrides: Any) -> Seed000Config:
+        """Return the ``small`` or ``paper`` preset, with ``overrides`` applied."""
+        check_option("size", size, SIZES)
+        return cls(**{**PRESETS[size], "size": size, **overrides})
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # minutes on 2 cores: 4 experts x 36 states x 20 throws = 2,880 online trials
+    "small": dict(n_experts=4, throws_per_session=20, n_calibration_trials=400,
+                  robot_throws_per_state=50, n_trainees=4, coaching_throws_per_session=10),
+    # seed 000's own scale: 10 x 36 x 50 = 18,000 online trials, 20 children x 36 x 50
+    "paper": dict(n_experts=10, throws_per_session=50, n_calibration_trials=18000,
+                  robot_throws_per_state=50, n_trainees=20, coaching_throws_per_session=50),
+}
+
+
+def stream(rng_seed: int, *key: int) -> np.random.Generator:
+    """Return the generator of the child stream ``key`` of the run's SeedSequence."""
+    return np.random.default_rng(np.random.SeedSequence(rng_seed, spawn_key=tuple(key)))
+
+
+# ------------------------------------------------------------------------ people
+@dataclass(frozen=True)
+class Panel:
+    """The simulated experts: how each throws and what each one's brain emits."""
+
+    experts: list[ExpertThrower]
+    brains: list[EEGSimulatorParams]
+
+
+def make_panel(config: Seed000Config, rng_seed: int) -> Panel:
+    experts = make_expert_panel(config.n_experts, stream(rng_seed, _PANEL, 0))
+    brains = [draw_subject(stream(rng_seed, _PANEL, 1, e), DEFAULT_PARAMS)
+              for e in range(config.n_experts)]
+    return Panel(experts, brains)
+
+
+def session_configuration(rng: np.random.Generator, state: int, n: int) -> RingConfiguration:
+    """One session's box: pan and tilt drawn within the state's bins, fixed for n throws."""
+    one = draw_configurations(np.array([state]), rng)
+    return one.subset(np.zeros(n, dtype=int))
+
+
+def record_throws(
+    expert: ExpertThrower, brain: EEGSimulatorParams, config: RingConfiguration,
+    rng: np.random.Generator,
+) -> tuple[Throw, Any, np.ndarray]:
+    """Throws of one expert, their outcomes, and the EEG of the trials (the source).
+
+    The thrower sees each outcome; an ErrP follows every failure. Returns the throws,
+    the :class:`~neurocoach.world.ring_throw.ThrowOutcome` and whole-trial EEG of shape
+    (n, n_channels, n_times) in volts.
+    """
+    throw = expert.throw(config, rng)
+    outcome = simulate_throws(throw.release_position_m, throw.release_velocity_mps, config)
+    n = len(throw)
+    eeg = simulate_trials(np.ones(n, bool), ~outcome.success, rng, brain)
+    return throw, outcome, eeg
+
+
+# ------------------------------------------------------------------- calibration
+@dataclass
+class Calibration:
+    decoder: FeedbackDecoder
+    quantiser: ActionQuantiser
+    metrics: dict[str, dict[str, float]]
+
+
+def calibrate(config: Seed000Config, panel: Panel, rng_seed: int) -> Calibration:
+    """The offline phase: detectors cross-validated then fitted, action ranges fixed."""
+    n_per_expert = np.full(config.n_experts, config.n_calibration_trials // config.n_experts)
+    n_per_expert[: config.n_calibration_trials % config.n_experts] += 1
+    trials, failures, actions = [], [], []
+    for e, (expert, brain) in enumerate(zip(panel.experts, panel.brains)):
+        rng = stream(rng_seed, _CALIBRATION, e)
+        states = rng.integers(N_STATES, size=int(n_per_expert[e]))
+        box = draw_configurations(states, rng)
+        throw = expert.throw(box, rng)
+        outcome = simulate_throws(throw.release_position_m, throw.release_velocity_mps, box)
+        trials.append(simulate_trials(np.ones(len(states), bool), ~outcome.success, rng, brain))
+        failures.append(~outcome.success)
+        actions.append(throw.action_vector)
+    trials_v = np.concatenate(trials)
+    failed = np.concatenate(failures)
+    X_erd, y_erd = det.erd_calibration_set(trials_v, DEFAULT_PARAMS)
+    X_errp = det.errp_epochs(trials_v, DEFAULT_PARAMS)
+    y_errp = failed.astype(int)
+    metrics = {
+        "erd": det.cross_validate_detector(det.make_erd_detector(), X_erd, y_erd, 5,
+                                           stream(rng_seed, _CALIBRATION, 1000)),
+        "errp": det.cross_validate_detector(det.make_errp_detector(), X_errp, y_errp, 5,
+                                            stream(rng_seed, _CALIBRATION, 1001)),
+    }
+    erd = det.make_erd_detector().fit(X_erd, y_erd)
+    errp = det.make_errp_detector().fit(X_errp, y_errp)
+    decoder = FeedbackDecoder(
+        erd, errp,
+        erd_input=lambda x: det.erd_epochs(x, DEFAULT_PARAMS),
+        errp_input=lambda x: det.errp_epochs(x, DEFAULT_PARAMS),
+    )
+    quantiser = ActionQuantiser.from_samples(np.concatenate(actions), config.bins_per_dim)
+    metrics["calibration"] = {
+        "n_trials": int(len(trials_v)),
+        "failure_rate": float(failed.mean()),
+    }
+    return Calibration(decoder, quantiser, metrics)
+
+
+# ----------------------------------------------------------------------- teaching
+def _new_automaton(config: Seed000Config, n_actions: int) -> LearningAutomaton:
+    return LearningAutomaton(N_STATES, n_actions, rule=config.rule, alpha=config.alpha,
+                             reward=config.reward, penalty=config.penalty)
+
+
+def _apply(automaton: LearningAutomaton, library: ThrowLibrary, trial: Trial) -> None:
+    """What one teaching trial does to the learner (also used when replaying the log)."""
+    if trial.reward is None:
+        return
+    automaton.update(trial.state, trial.action, trial.reward > 0)
+    library.add(trial.state, trial.action, trial.params["q"], trial.params["qdot"],
+                rewarded=trial.reward > 0)
+
+
+def teach(
+    config: Seed000Config, panel: Panel, calibration: Calibration, store: RunStore,
+    run_id: int, rng_seed: int, advance: Callable[[int], None],
+) -> tuple[LearningAutomaton, list[LearningAutomaton], ThrowLibrary]:
+    """The online phase; returns the averaged SAPM, the experts' SAPMs and the library."""
+    n_actions = calibration.quantiser.n_actions
+    library = ThrowLibrary()
+    automata = []
+    for e, (expert, brain) in enumerate(zip(panel.experts, panel.brains)):
+        automaton = _new_automaton(config, n_actions)
+        for state in range(N_STATES):
+            rng = stream(rng_seed, _TEACHING, e, state)
+            box = session_configuration(rng, state, config.throws_per_session)
+            session_id, completed = store.session(
+                run_id, "teaching", f"expert-{e}", state,
+                {"distance_m": float(box.distance_m[0]), "tilt_rad": float(box.tilt_rad[0]),
+                 "pan_rad": float(box.pan_rad[0])},
+            )
+            done = store.trials(session_id)
+            for trial in done:  # the log is the source of truth: replay it
+                _apply(automaton, library, trial)
+            advance(len(done))
+            if completed or len(done) == config.throws_per_session:
+                continue
+            throw, outcome, eeg = record_throws(expert, brain, box, rng)
+            actions = calibration.quantiser.index(throw.action_vector)
+            for t in range(len(done), config.throws_per_session):
+                feedback = calibration.decoder.decode(eeg[t])[0]
+                trial = Trial(
+                    session_id, t, state, int(actions[t]), bool(outcome.success[t]),
+                    float(outcome.miss_radial_m[t]), feedback.erd_detected,
+                    feedback.errp_probability, feedback.errp_detected, feedback.reward,
+                    {"q": throw.q[t].tolist(), "qdot": throw.qdot[t].tolist()},
+                )
+                store.add_trial(trial)
+                _apply(automaton, library, trial)
+                advance(1)
+            store.complete_session(session_id)
+        automata.append(automaton)
+    return LearningAutomaton.mean(automata), automata, library
+
+
+# ---------------------------------------------------------------------- the robot
+def robot_test(
+    config: Seed000Config, sapm: LearningAutomaton, library: ThrowLibrary,
+    store: RunStore, run_id: int, rng_seed: int, advance: Callable[[int], None],
+) -> np.ndarray:
+    """The test phase: the robot throws its planned action; returns the plan (36,)."""
+    plan = plan_actions(sapm, by=config.planning)
+    arm = ExpertThrower().arm
+    n = config.robot_throws_per_state
+    for state in range(N_STATES):
+        rng = stream(rng_seed, _TEST, state)
+        box = session_configuration(rng, state, n)
+        session_id, completed = store.session(
+            run_id, "test", "robot", state, {"action": int(plan[state])}
+        )
+        if completed:
+            advance(n)
+            continue
+        if plan[state] < 0:  # nobody ever threw here: no plan, every throw fails
+            outcomes = [(False, None)] * n
+            params = [{}] * n
+        else:
+            q, qdot = library.throw_for(state, int(plan[state]))
+            throw = enact(np.tile(q, (n, 1)), np.tile(qdot, (n, 1)), arm, rng=rng)
+            result = simulate_throws(throw.release_position_m, throw.release_velocity_mps, box)
+            outcomes = list(zip(result.success.tolist(), result.miss_radial_m.tolist()))
+            params = [{}] * n
+        have = len(store.trials(session_id))
+        for t in range(have, n):
+            success, miss = outcomes[t]
+            store.add_trial(Trial(session_id, t, state, int(plan[state]), success, miss,
+                                  None, None, None, None, params[t]))
+        store.complete_session(session_id)
+        advance(n)
+    return plan
+
+
+def coach(
+    config: Seed000Config, panel: Panel, plan: np.ndarray, library: ThrowLibrary,
+    store: RunStore, run_id: int, rng_seed: int, advance: Callable[[int], None],
+) -> None:
+    """Children imitate the robot's planned throw and a human expert's own throws."""
+    arm = ExpertThrower().arm
+    n = config.coaching_throws_per_session
+    for child in range(config.n_trainees):
+        trainee = Trainee()
+        order = stream(rng_seed, _COACHING, child, 0).permutation(N_STATES)
+        trainer = panel.experts[child % config.n_experts]
+        for session_index, state in enumerate(order):
+            for condition, code in (("robot", 1), ("human", 2)):
+                rng = stream(rng_seed, _COACHING, child, code, int(state))
+                box = session_configuration(rng, int(state), n)
+                session_id, completed = store.session(
+                    run_id, f"coaching-{condition}", f"child-{child}", int(state),
+                    {"session_index": session_index},
+                )
+                if completed:
+                    advance(n)
+                    continue
+                if condition == "robot":
+                    if plan[state] < 0:
+                        demo = None
+                    else:
+                        q, qdot = library.throw_for(int(state), int(plan[state]))
+                        demo = enact(np.tile(q, (n, 1)), np.tile(qdot, (n, 1)), arm, rng=rng)
+                else:
+                    demo = trainer.throw(box, rng)
+                if demo is None:
+                    results = [(False, None)] * n
+                else:
+                    imitation = trainee.imitate(demo.q, demo.qdot, session_index, rng)
+                    out = simulate_throws(imitation.release_position_m,
+                                          imitation.release_velocity_mps, box)
+                    results = list(zip(out.success.tolist(), out.miss_radial_m.tolist()))
+                have = len(store.trials(session_id))
+                for t in range(have, n):
+                    success, miss = results[t]
+                    store.add_trial(Trial(session_id, t, int(state), None, success, miss,
+                                          None, None, None, None, {}))
+                store.complete_session(session_id)
+                advance(n)
+
+
+def total_trials(config: Seed000Config) -> int:
+    """Trials a whole run stores (for progress bars)."""
+    return N_STATES * (
+        config.n_experts * config.throws_per_session
+        + config.robot_throws_per_state
+        + 2 * config.n_trainees * config.coaching_throws_per_session
+    )
+
+
+# --------------------------------------------------------------------- the run
+def run(
+    run_dir: Path,
+    config: Seed000Config | None = None,
+    rng_seed: int = 0,
+    *,
+    resume: bool = False,
+    advance: Callable[[int], None] | None = None,
+    on_total: Callable[[int], None] | None = None,
+) -> dict[str, Any]:
+    """Run (or resume) the whole seed-000 loop in ``run_dir``; return ``results.json``.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A directory made by :func:`~neurocoach.experiments.run_dir.new_run_dir`, or with
+        ``resume=True`` a run directory whose run was stopped before its end.
+    config : Seed000Config, optional
+        Ignored when resuming (the stored config is used). Default: the small preset.
+    rng_seed : int
+        The run's seed (ignored when resuming: the stored one is used).
+    resume : bool
+        Continue the run stored in ``run_dir``.
+    advance, on_total : callable, optional
+        Progress hooks: ``on_total(n)`` once with the number of trials, ``advance(k)``
+        as trials are done (replayed ones included).
+    """
+    from neurocoach.experiments import run_dir as rd
+    from neurocoach.experiments.seed000_reported import SEED_REPORTED
+    from neurocoach.experiments.seed000_summary import summarise
+    from neurocoach.report.seed000_figures import save_figures
+    from neurocoach.store import run_store
+
+    run_dir = Path(run_dir)
+    advance = advance or (lambda k: None)
+    if resume:
+        if (run_dir / rd.RESULTS_FILENAME).exists():
+            raise InputError(
+                f"--resume {run_dir}: the run is complete ({rd.RESULTS_FILENAME} exists); "
+                "nothing to resume."
+            )
+        store = run_store.open_existing(run_dir)
+        stored = store.run()
+        if stored["kind"] != KIND:
+            store.close()
+            raise InputError(f"--resume {run_dir}: a {stored['kind']!r} run, not {KIND!r}.")
+        config = Seed000Config(**stored["config"])
+        rng_seed = int(stored["rng_seed"])
+        run_id = int(stored["run_id"])
+    else:
+        config = config or Seed000Config.preset("small")
+        rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
+        store = run_store.create(run_dir)
+        run_id = store.add_run(KIND, config.to_dict(), rng_seed)
+    if on_total:
+        on_total(total_trials(config))
+    with store:
+        logger.info("seed000 run %s: calibration", run_dir)
+        panel = make_panel(config, rng_seed)
+        calibration = calibrate(config, panel, rng_seed)
+        logger.info("seed000 run %s: teaching", run_dir)
+        sapm, automata, library = teach(config, panel, calibration, store, run_id,
+                                        rng_seed, advance)
+        plan = robot_test(config, sapm, library, store, run_id, rng_seed, advance)
+        coach(config, panel, plan, library, store, run_id, rng_seed, advance)
+        metrics = {k: calibration.metrics[k] for k in ("erd", "errp")}
+        results = summarise(store, run_id, metrics, plan, len(library),
+                            calibration.quantiser.n_actions)
+        results["calibration"] = calibration.metrics["calibration"]
+        results["teaching"]["expert_success_rate_by_expert"] = [
+            float(np.mean([t.success for p, t in store.iter_trials(run_id, "teaching")
+                           if p == f"expert-{e}"]))
+            for e in range(config.n_experts)
+        ]
+        results.update({
+            "experiment": KIND,
+            "rng_seed": rng_seed,
+            "config": config.to_dict(),
+            "versions": rd.versions(),
+            "seed_reported": SEED_REPORTED,
+            "figures": save_figures(results, sapm, automata, run_dir),
+        })
+        rd.write_json_exclusive(run_dir / rd.RESULTS_FILENAME, results)
+        store.set_status(run_id, "complete")
+    return results

@@ -1,0 +1,86 @@
+"""The printed tables of a seed-000 run: ours beside the seed's published figures."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.table import Table
+
+
+def _pct(value: float | None) -> str:
+    return "-" if value is None else f"{100 * value:.1f}%"
+
+
+def detector_table(results: dict[str, Any]) -> Table:
+    table = Table(title="Detectors, 5-fold cross-validated (seed 000 Tables II and IV)")
+    for col in ("detector", "accuracy", "sensitivity", "specificity",
+                "seed: accuracy", "seed: sens.", "seed: spec."):
+        table.add_column(col, justify="right" if col != "detector" else "left")
+    for name, label in (("erd", "ERD/ERS: wavelet + RBF SVM"),
+                        ("errp", "ErrP: AAR + polynomial SVM")):
+        ours = results["detectors"][name]
+        seed = results["seed_reported"]["detectors"][name]
+        table.add_row(label, _pct(ours["accuracy"]), _pct(ours["sensitivity"]),
+                      _pct(ours["specificity"]), _pct(seed["accuracy"]),
+                      _pct(seed["sensitivity"]), _pct(seed["specificity"]))
+    return table
+
+
+def state_table(results: dict[str, Any]) -> Table:
+    table = Table(title="Success per state: robot test and experts (seed 000 Table V)")
+    for col in ("dist", "tilt deg", "pan deg", "robot", 'in 6"', 'in 10"', "experts",
+                "seed: robot", "seed: human"):
+        table.add_column(col, justify="right")
+    reported = results["seed_reported"]["robot"]["by_state"]
+    for row, seed in zip(results["robot"]["by_state"], reported):
+        table.add_row(
+            f"{row['distance_ft']}'", "[{:.0f},{:.0f})".format(*row["tilt_deg"]),
+            "[{:.0f},{:.0f})".format(*row["pan_deg"]), _pct(row["success_rate"]),
+            _pct(row["within_6in"]), _pct(row["within_10in"]),
+            _pct(row["expert_success_rate"]), _pct(seed["robot_success"]),
+            _pct(seed["human_success"]),
+        )
+    return table
+
+
+def coaching_table(results: dict[str, Any]) -> Table:
+    coaching = results["coaching"]
+    table = Table(title='Children within 6" of the target (seed 000 Table VI: tilt [0,10), '
+                        "pan [-15,0))")
+    for col in ("distance", "robot-coached", "human-coached", "all bins: robot",
+                "all bins: human", "seed: robot", "seed: human"):
+        table.add_column(col, justify="right")
+    seed = results["seed_reported"]["coaching"]["by_distance"]
+    for d, row in coaching["by_distance"].items():
+        every = coaching["by_distance_all_bins"][d]
+        table.add_row(f"{d} ft", _pct(row["robot_within_6in"]), _pct(row["human_within_6in"]),
+                      _pct(every["robot_within_6in"]), _pct(every["human_within_6in"]),
+                      _pct(seed[d]["robot_within_6in"]), _pct(seed[d]["human_within_6in"]))
+    return table
+
+
+def summary_table(results: dict[str, Any]) -> Table:
+    t, r, c = results["teaching"], results["robot"], results["coaching"]
+    seed = results["seed_reported"]
+    table = Table(title="The loop in numbers")
+    table.add_column("measure")
+    table.add_column("ours", justify="right")
+    table.add_column("seed 000 (reported)", justify="right")
+    table.add_row("expert throws through the ring", _pct(t["expert_success_rate"]),
+                  _pct(1 - seed["teaching"]["expert_error_rate"]))
+    table.add_row("online trials used (ERD/ERS detected)", _pct(t["used_fraction"]), "-")
+    table.add_row("decoded outcome = true outcome", _pct(t["decoded_outcome_accuracy"]), "-")
+    table.add_row("robot throws through the ring", _pct(r["success_rate"]),
+                  _pct(seed["robot"]["success_rate_text"]))
+    table.add_row('robot throws within 6"', _pct(r["within_6in"]),
+                  _pct(seed["robot"]["within_6in_text"]))
+    table.add_row("children coached by the robot: through", _pct(c["robot_coached_success"]),
+                  "-")
+    table.add_row("children coached by a human: through", _pct(c["human_coached_success"]),
+                  "-")
+    return table
+
+
+def all_tables(results: dict[str, Any]) -> list[Table]:
+    return [detector_table(results), state_table(results), coaching_table(results),
+            summary_table(results)]

@@ -1,0 +1,89 @@
+"""The command line: bad input is one line on stderr and exit 2; nothing is touched."""
+
+import hashlib
+import subprocess
+import sys
+
+import pytest
+
+from neurocoach.store import run_store
+
+
+def neurocoach(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "neurocoach.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=120)
+
+
+def assert_one_line_error(result, *words):
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for word in words:
+        assert word in lines[0]
+
+
+def test_help_lists_every_option():
+    result = neurocoach("demo", "--help")
+    assert result.returncode == 0
+    for option in ("--size", "--seed", "--out", "--resume"):
+        assert option in result.stdout
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["demo", "--size", "huge"], ["--size", "'small'", "'huge'"]),
+        (["demo", "--seed", "-3"], ["--seed", "-3"]),
+        (["demo", "--seed", "abc"], ["--seed", "'abc'"]),
+        (["demo", "--seed", "1.5"], ["--seed", "'1.5'"]),
+        (["demo", "--frobnicate"], ["--frobnicate"]),
+    ],
+)
+def test_bad_option_values_exit_2_with_one_line(args, words, tmp_path):
+    result = neurocoach(*args, "--out", str(tmp_path / "new"), cwd=tmp_path)
+    assert_one_line_error(result, *words)
+    assert not (tmp_path / "new").exists()
+
+
+def test_resume_of_a_directory_that_is_not_a_run(tmp_path):
+    assert_one_line_error(neurocoach("demo", "--resume", str(tmp_path)), "not a run directory")
+    assert_one_line_error(neurocoach("demo", "--resume", str(tmp_path / "nope")),
+                          "no such directory")
+
+
+def test_resume_of_a_corrupt_store_leaves_it_untouched(tmp_path):
+    store = tmp_path / run_store.STORE_FILENAME
+    store.write_bytes(b"\x00garbage" * 512)
+    before = hashlib.sha256(store.read_bytes()).hexdigest()
+    assert_one_line_error(neurocoach("demo", "--resume", str(tmp_path)), "not a readable")
+    assert hashlib.sha256(store.read_bytes()).hexdigest() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == [run_store.STORE_FILENAME]
+
+
+def test_resume_of_a_newer_schema_is_refused(tmp_path):
+    import sqlite3
+
+    run_store.create(tmp_path).close()
+    db = sqlite3.connect(tmp_path / run_store.STORE_FILENAME)
+    with db:
+        db.execute("UPDATE meta SET value = '7' WHERE key = 'schema_version'")
+    db.close()
+    before = hashlib.sha256((tmp_path / run_store.STORE_FILENAME).read_bytes()).hexdigest()
+    assert_one_line_error(neurocoach("demo", "--resume", str(tmp_path)), "schema version 7")
+    assert hashlib.sha256((tmp_path / run_store.STORE_FILENAME).read_bytes()).hexdigest() == before
+
+
+def test_out_that_already_holds_a_run_is_refused_and_untouched(tmp_path):
+    run_store.create(tmp_path).close()
+    (tmp_path / "results.json").write_text('{"keep": true}')
+    digests = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in tmp_path.iterdir()}
+    assert_one_line_error(neurocoach("demo", "--out", str(tmp_path)), "already holds files")
+    assert {p.name: hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in tmp_path.iterdir()} == digests
+
+
+def test_out_and_resume_together_are_refused(tmp_path):
+    assert_one_line_error(
+        neurocoach("demo", "--out", str(tmp_path / "a"), "--resume", str(tmp_path)),
+        "--out", "--resume")

@@ -1,0 +1,136 @@
+"""Seed 000's closed loop on a tiny config: results, determinism, resume after SIGKILL."""
+
+import json
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+from neurocoach._validate import InputError
+from neurocoach.experiments import seed000
+from neurocoach.experiments.run_dir import RESULTS_FILENAME
+from neurocoach.store.run_store import STORE_FILENAME
+
+TINY = dict(n_experts=2, throws_per_session=4, n_calibration_trials=120,
+            robot_throws_per_state=5, n_trainees=1, coaching_throws_per_session=2)
+
+
+def tiny_config():
+    return seed000.Seed000Config.preset("small", **TINY)
+
+
+def comparable(results):
+    return {k: v for k, v in results.items() if k != "versions"}
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("tiny")
+    results = seed000.run(run_dir, tiny_config(), rng_seed=11)
+    return run_dir, results
+
+
+def test_results_file_has_the_contract_keys_and_ranges(tiny_run):
+    run_dir, results = tiny_run
+    on_disk = json.loads((run_dir / RESULTS_FILENAME).read_text())
+    assert comparable(on_disk) == json.loads(json.dumps(comparable(results)))
+    for name in ("erd", "errp"):
+        for key in ("accuracy", "sensitivity", "specificity"):
+            assert 0.0 <= on_disk["detectors"][name][key] <= 1.0
+    assert 0.0 <= on_disk["teaching"]["expert_success_rate"] <= 1.0
+    assert 0.0 <= on_disk["robot"]["success_rate"] <= 1.0
+    rows = on_disk["robot"]["by_state"]
+    assert len(rows) == 36
+    for row in rows:
+        assert row["distance_ft"] in (4, 5, 6, 7)
+        for key in ("success_rate", "within_6in", "within_8in", "within_10in",
+                    "expert_success_rate"):
+            assert 0.0 <= row[key] <= 1.0
+        assert row["within_6in"] <= row["within_8in"] <= row["within_10in"]
+    coaching = on_disk["coaching"]
+    for key in ("robot_coached_success", "human_coached_success"):
+        assert 0.0 <= coaching[key] <= 1.0
+    assert set(coaching["by_distance"]) == {"4", "5", "6", "7"}
+    assert on_disk["rng_seed"] == 11
+    assert on_disk["config"]["n_experts"] == 2
+    assert "numpy" in on_disk["versions"]
+    assert on_disk["seed_reported"]["robot"]["by_state"][0]["robot_success"] == 0.93
+    for figure in on_disk["figures"]:
+        assert (run_dir / figure).stat().st_size > 1000
+    assert (run_dir / STORE_FILENAME).exists()
+
+
+def test_store_holds_every_trial_once(tiny_run):
+    run_dir, _ = tiny_run
+    db = sqlite3.connect(run_dir / STORE_FILENAME)
+    n = db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+    dupes = db.execute("SELECT COUNT(*) FROM (SELECT session_id, trial_index FROM trials "
+                       "GROUP BY session_id, trial_index HAVING COUNT(*) > 1)").fetchone()[0]
+    db.close()
+    assert n == seed000.total_trials(tiny_config())
+    assert dupes == 0
+
+
+def test_same_seed_gives_the_same_results(tiny_run, tmp_path):
+    _, first = tiny_run
+    again = seed000.run(tmp_path / "again", tiny_config(), rng_seed=11)
+    assert comparable(again) == comparable(first)
+
+
+def test_other_seed_gives_other_results(tiny_run, tmp_path):
+    _, first = tiny_run
+    other = seed000.run(tmp_path / "other", tiny_config(), rng_seed=12)
+    assert other["teaching"] != first["teaching"]
+
+
+def test_a_complete_run_cannot_be_resumed_and_is_left_alone(tiny_run):
+    run_dir, _ = tiny_run
+    before = (run_dir / RESULTS_FILENAME).read_bytes()
+    with pytest.raises(InputError, match="complete"):
+        seed000.run(run_dir, resume=True)
+    assert (run_dir / RESULTS_FILENAME).read_bytes() == before
+
+
+CHILD = """
+import sys
+from neurocoach.experiments import seed000
+config = seed000.Seed000Config.preset("small", **{tiny})
+seed000.run(sys.argv[1], config, rng_seed=11)
+"""
+
+
+def count_trials(path):
+    try:
+        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=0.1)
+        try:
+            return db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return -1
+
+
+@pytest.mark.parametrize("kill_after_trials", [0, 100, 300, 560])
+def test_resume_after_sigkill_ends_with_the_uninterrupted_results(
+    tiny_run, tmp_path, kill_after_trials
+):
+    _, uninterrupted = tiny_run
+    run_dir = tmp_path / "killed"
+    run_dir.mkdir()
+    child = subprocess.Popen([sys.executable, "-c", CHILD.format(tiny=TINY), str(run_dir)])
+    store = run_dir / STORE_FILENAME
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and child.poll() is None:
+        if store.exists() and count_trials(store) >= kill_after_trials:
+            break
+        time.sleep(0.01)
+    assert child.poll() is None, "the run ended before it could be killed"
+    child.send_signal(signal.SIGKILL)
+    child.wait()
+    assert not (run_dir / RESULTS_FILENAME).exists()
+    resumed = seed000.run(run_dir, resume=True)
+    assert comparable(resumed) == comparable(uninterrupted)
+    assert count_trials(store) == seed000.total_trials(tiny_config())

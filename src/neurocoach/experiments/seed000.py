@@ -35,7 +35,13 @@ import numpy as np
 from neurocoach._validate import InputError, check_int, check_option
 from neurocoach.bci.feedback import FeedbackDecoder
 from neurocoach.eeg import detectors as det
-from neurocoach.eeg.simulate import DEFAULT_PARAMS, EEGSimulatorParams, draw_subject, simulate_trials
+from neurocoach.eeg.simulate import (
+    DEFAULT_PARAMS,
+    EEGSimulatorParams,
+    draw_subject,
+    phase_slices,
+    simulate_trials,
+)
 from neurocoach.learn.automaton import PLANNING, RULES, LearningAutomaton
 from neurocoach.learn.quantise import ActionQuantiser
 from neurocoach.people.throwers import (
@@ -45,7 +51,9 @@ from neurocoach.people.throwers import (
     enact,
     make_expert_panel,
 )
-from neurocoach.robot.throw_library import ThrowLibrary, plan_actions
+from neurocoach.people.arm import HumanArm
+from neurocoach.robot.imitation import retarget
+from neurocoach.robot.throw_library import ThrowLibrary, ThrowParameters, plan_actions
 from neurocoach.store.run_store import RunStore, Trial
 from neurocoach.world.ring_throw import (
     DEFAULT_GEOMETRY,
@@ -208,21 +216,21 @@ def calibrate(config: Seed000Config, panel: Panel, rng_seed: int) -> Calibration
         actions.append(throw.action_vector)
     trials_v = np.concatenate(trials)
     failed = np.concatenate(failures)
-    X_erd, y_erd = det.erd_calibration_set(trials_v, DEFAULT_PARAMS)
-    X_errp = det.errp_epochs(trials_v, DEFAULT_PARAMS)
-    y_errp = failed.astype(int)
-    metrics = {
-        "erd": det.cross_validate_detector(det.make_erd_detector(), X_erd, y_erd, 5,
-                                           stream(rng_seed, _CALIBRATION, 1000)),
-        "errp": det.cross_validate_detector(det.make_errp_detector(), X_errp, y_errp, 5,
-                                            stream(rng_seed, _CALIBRATION, 1001)),
-    }
+    X_erd, y_erd = det.erd_epochs(trials_v, DEFAULT_PARAMS)
+    X_errp, y_errp = det.errp_epochs(trials_v, failed, DEFAULT_PARAMS)
+    metrics = {}
+    for name, make, X, y, key in (("erd", det.make_erd_detector, X_erd, y_erd, 1000),
+                                  ("errp", det.make_errp_detector, X_errp, y_errp, 1001)):
+        scores = det.cross_validate_detector(make(), X, y, 5,
+                                             rng=stream(rng_seed, _CALIBRATION, key))
+        metrics[name] = {k: v for k, v in scores.items() if k != "y_pred"}
     erd = det.make_erd_detector().fit(X_erd, y_erd)
     errp = det.make_errp_detector().fit(X_errp, y_errp)
+    phases = phase_slices(DEFAULT_PARAMS)
     decoder = FeedbackDecoder(
         erd, errp,
-        erd_input=lambda x: det.erd_epochs(x, DEFAULT_PARAMS),
-        errp_input=lambda x: det.errp_epochs(x, DEFAULT_PARAMS),
+        erd_input=lambda x: x[:, :, phases["mpe"]],
+        errp_input=lambda x: x[:, :, : phases["flight"].stop],
     )
     quantiser = ActionQuantiser.from_samples(np.concatenate(actions), config.bins_per_dim)
     metrics["calibration"] = {
@@ -243,7 +251,7 @@ def _apply(automaton: LearningAutomaton, library: ThrowLibrary, trial: Trial) ->
     if trial.reward is None:
         return
     automaton.update(trial.state, trial.action, trial.reward > 0)
-    library.add(trial.state, trial.action, trial.params["q"], trial.params["qdot"],
+    library.add(trial.state, trial.action, ThrowParameters(**trial.params),
                 rewarded=trial.reward > 0)
 
 
@@ -279,7 +287,9 @@ def teach(
                     session_id, t, state, int(actions[t]), bool(outcome.success[t]),
                     float(outcome.miss_radial_m[t]), feedback.erd_detected,
                     feedback.errp_probability, feedback.errp_detected, feedback.reward,
-                    {"q": throw.q[t].tolist(), "qdot": throw.qdot[t].tolist()},
+                    {"q": throw.q[t].tolist(), "qdot": throw.qdot[t].tolist(),
+                     "release_position_m": throw.release_position_m[t].tolist(),
+                     "release_velocity_mps": throw.release_velocity_mps[t].tolist()},
                 )
                 store.add_trial(trial)
                 _apply(automaton, library, trial)
@@ -290,13 +300,23 @@ def teach(
 
 
 # ---------------------------------------------------------------------- the robot
+ROBOT_ARM = HumanArm()
+"""The robot's arm: the 5-joint model at the default 1.75 m body size (the Jaco in
+MuJoCo is the learning issue's)."""
+
+
+def robot_demonstration(mean: ThrowParameters, n: int, rng: np.random.Generator) -> Throw:
+    """The robot throws a cell's mean release ``n`` times, retargeted onto its arm."""
+    q, qdot = retarget(ROBOT_ARM, mean.q, mean.release_position_m, mean.release_velocity_mps)
+    return enact(np.tile(q, (n, 1)), np.tile(qdot, (n, 1)), ROBOT_ARM, rng=rng)
+
+
 def robot_test(
     config: Seed000Config, sapm: LearningAutomaton, library: ThrowLibrary,
     store: RunStore, run_id: int, rng_seed: int, advance: Callable[[int], None],
 ) -> np.ndarray:
     """The test phase: the robot throws its planned action; returns the plan (36,)."""
     plan = plan_actions(sapm, by=config.planning)
-    arm = ExpertThrower().arm
     n = config.robot_throws_per_state
     for state in range(N_STATES):
         rng = stream(rng_seed, _TEST, state)
@@ -311,8 +331,7 @@ def robot_test(
             outcomes = [(False, None)] * n
             params = [{}] * n
         else:
-            q, qdot = library.throw_for(state, int(plan[state]))
-            throw = enact(np.tile(q, (n, 1)), np.tile(qdot, (n, 1)), arm, rng=rng)
+            throw = robot_demonstration(library.throw_for(state, int(plan[state])), n, rng)
             result = simulate_throws(throw.release_position_m, throw.release_velocity_mps, box)
             outcomes = list(zip(result.success.tolist(), result.miss_radial_m.tolist()))
             params = [{}] * n
@@ -331,10 +350,8 @@ def coach(
     store: RunStore, run_id: int, rng_seed: int, advance: Callable[[int], None],
 ) -> None:
     """Children imitate the robot's planned throw and a human expert's own throws."""
-    arm = ExpertThrower().arm
     n = config.coaching_throws_per_session
     for child in range(config.n_trainees):
-        trainee = Trainee()
         order = stream(rng_seed, _COACHING, child, 0).permutation(N_STATES)
         trainer = panel.experts[child % config.n_experts]
         for session_index, state in enumerate(order):
@@ -349,16 +366,18 @@ def coach(
                     advance(n)
                     continue
                 if condition == "robot":
-                    if plan[state] < 0:
-                        demo = None
-                    else:
-                        q, qdot = library.throw_for(int(state), int(plan[state]))
-                        demo = enact(np.tile(q, (n, 1)), np.tile(qdot, (n, 1)), arm, rng=rng)
+                    demo = None if plan[state] < 0 else robot_demonstration(
+                        library.throw_for(int(state), int(plan[state])), n, rng)
+                    demonstrator_arm = ROBOT_ARM
                 else:
                     demo = trainer.throw(box, rng)
+                    demonstrator_arm = trainer.arm
                 if demo is None:
                     results = [(False, None)] * n
                 else:
+                    # a child scales the shown movement to its own body, which we do not
+                    # model: it imitates the joint motion on an arm of the demonstrator's size
+                    trainee = Trainee(arm=demonstrator_arm)
                     imitation = trainee.imitate(demo.q, demo.qdot, session_index, rng)
                     out = simulate_throws(imitation.release_position_m,
                                           imitation.release_velocity_mps, box)
@@ -433,6 +452,7 @@ def run(
     else:
         config = config or Seed000Config.preset("small")
         rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
+        run_dir = rd.new_run_dir(run_dir, KIND)
         store = run_store.create(run_dir)
         run_id = store.add_run(KIND, config.to_dict(), rng_seed)
     if on_total:
@@ -461,8 +481,8 @@ def run(
             "config": config.to_dict(),
             "versions": rd.versions(),
             "seed_reported": SEED_REPORTED,
-            "figures": save_figures(results, sapm, automata, run_dir),
         })
+        results["figures"] = save_figures(results, sapm, automata, run_dir)
         rd.write_json_exclusive(run_dir / rd.RESULTS_FILENAME, results)
         store.set_status(run_id, "complete")
     return results

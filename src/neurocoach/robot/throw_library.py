@@ -2,10 +2,12 @@
 
 The automaton learns over quantised cells, but a robot must throw a real throw. For
 every visited ``(state, action)`` the library keeps running sums of the continuous throw
-parameters (joint angles ``q`` in rad and joint velocities ``qdot`` in rad/s, shape (5,)
-each) over all throws in the cell, and separately over the throws that were rewarded
-(no ErrP decoded). :meth:`ThrowLibrary.throw_for` returns the mean of the rewarded
-throws when the cell has any, else the mean of all its throws.
+parameters -- joint angles ``q`` (rad, (5,)), joint velocities ``qdot`` (rad/s, (5,)),
+and the ball's release position (m, (3,)) and velocity (m/s, (3,)) -- over all throws in
+the cell, and separately over the throws that were rewarded (no ErrP decoded).
+:meth:`ThrowLibrary.throw_for` returns the mean of the rewarded throws when the cell has
+any, else the mean of all its throws; the robot retargets that mean release onto its own
+arm (:mod:`neurocoach.robot.imitation`).
 
 A never-visited cell has no parameters: the library raises ``KeyError`` for it, and
 planning (:func:`plan_actions`) picks only among visited cells (``visited_only=True``),
@@ -22,12 +24,25 @@ import numpy as np
 from neurocoach.learn.automaton import LearningAutomaton
 
 
+_N_PARAMS = 16  # q (5), qdot (5), release position (3), release velocity (3)
+
+
+@dataclass(frozen=True)
+class ThrowParameters:
+    """The mean throw of a cell: joints (rad, rad/s) and the ball's release (m, m/s)."""
+
+    q: np.ndarray
+    qdot: np.ndarray
+    release_position_m: np.ndarray
+    release_velocity_mps: np.ndarray
+
+
 @dataclass
 class _CellSums:
     n_all: int = 0
-    sum_all: np.ndarray = field(default_factory=lambda: np.zeros(10))
+    sum_all: np.ndarray = field(default_factory=lambda: np.zeros(_N_PARAMS))
     n_rewarded: int = 0
-    sum_rewarded: np.ndarray = field(default_factory=lambda: np.zeros(10))
+    sum_rewarded: np.ndarray = field(default_factory=lambda: np.zeros(_N_PARAMS))
 
 
 class ThrowLibrary:
@@ -36,11 +51,12 @@ class ThrowLibrary:
     def __init__(self) -> None:
         self._cells: dict[tuple[int, int], _CellSums] = {}
 
-    def add(self, state: int, action: int, q: np.ndarray, qdot: np.ndarray,
-            rewarded: bool) -> None:
-        """Record one throw of joint angles ``q`` (5,) and velocities ``qdot`` (5,)."""
+    def add(self, state: int, action: int, throw: ThrowParameters, rewarded: bool) -> None:
+        """Record one throw in the cell ``(state, action)``."""
         cell = self._cells.setdefault((int(state), int(action)), _CellSums())
-        params = np.concatenate([np.asarray(q, float), np.asarray(qdot, float)])
+        params = np.concatenate([np.asarray(throw.q, float), np.asarray(throw.qdot, float),
+                                 np.asarray(throw.release_position_m, float),
+                                 np.asarray(throw.release_velocity_mps, float)])
         cell.n_all += 1
         cell.sum_all += params
         if rewarded:
@@ -53,14 +69,14 @@ class ThrowLibrary:
     def __len__(self) -> int:
         return len(self._cells)
 
-    def throw_for(self, state: int, action: int) -> tuple[np.ndarray, np.ndarray]:
-        """Return ``(q, qdot)``, each shape (5,), to enact ``action`` in ``state``."""
+    def throw_for(self, state: int, action: int) -> ThrowParameters:
+        """Return the mean throw to enact ``action`` in ``state``."""
         cell = self._cells[(int(state), int(action))]
         if cell.n_rewarded:
             mean = cell.sum_rewarded / cell.n_rewarded
         else:
             mean = cell.sum_all / cell.n_all
-        return mean[:5].copy(), mean[5:].copy()
+        return ThrowParameters(mean[:5], mean[5:10], mean[10:13], mean[13:16])
 
     def counts(self, state: int, action: int) -> tuple[int, int]:
         """Return ``(n_throws, n_rewarded)`` of a cell (zeros when never visited)."""

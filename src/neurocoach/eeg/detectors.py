@@ -72,8 +72,10 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from neurocoach._validate import InputError, check_float, check_int
-from neurocoach.eeg.features import AARFeatures, WaveletEnergy
+from neurocoach._validate import InputError, check_float, check_int, check_option
+from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
+
+from neurocoach.eeg.features import AARFeatures, BinMeans, WaveletEnergy
 from neurocoach.eeg.preprocess import (
     DEFAULT_RIPPLE_DB,
     ChebyshevBandpass,
@@ -99,6 +101,9 @@ __all__ = [
     "rbf_gamma",
     "make_erd_detector",
     "make_errp_detector",
+    "make_errp_detector_ours",
+    "DETECTOR_PAIRS",
+    "make_detector_pair",
     "erd_epochs",
     "errp_epochs",
     "errp_window",
@@ -454,3 +459,52 @@ def cross_validate_detector(
         type(pipeline).__name__, result["accuracy"], sens, spec, y.size,
     )
     return result
+
+
+def make_errp_detector_ours(
+    sfreq_hz: float = 200.0,
+    band_hz: Sequence[float] = ERRP_BAND_VARIANT_HZ,
+    *,
+    window: tuple[int, int] = errp_window(),
+    order: int = 5,
+    ripple_db: float = DEFAULT_RIPPLE_DB,
+    bin_samples: int = 10,
+) -> Pipeline:
+    """Our ErrP detector: the waveform itself, where the seed's pair sees spectra.
+
+    Causal Chebyshev band-pass 1-10 Hz (most ErrP energy lies below 10 Hz), the flight
+    window, 50 ms bin means of all 7 channels (no common average: with 7 electrodes, 3
+    of them on the midline where the ErrP is, CAR subtracts a large share of the ErrP
+    itself), and shrinkage LDA (Ledoit-Wolf), the standard single-trial ErrP classifier
+    (Blankertz et al. 2011, "Single-trial analysis and classification of ERP
+    components"). Takes the same :func:`errp_epochs` input as the seed's detector.
+    """
+    sfreq_hz = check_float("sfreq_hz", sfreq_hz, min_value=0.0, min_inclusive=False)
+    lo, hi = _check_band(band_hz, sfreq_hz)
+    start = check_int("window[0]", window[0], min_value=0)
+    stop = check_int("window[1]", window[1], min_value=start + 1)
+    return Pipeline([
+        ("bandpass", ChebyshevBandpass(lo, hi, sfreq_hz, order, ripple_db, causal=True,
+                                       initial_state="step")),
+        ("window", TimeWindow(start, stop)),
+        ("features", BinMeans(bin_samples)),
+        ("lda", LinearDiscriminantAnalysis(solver="lsqr", shrinkage="auto")),
+    ])
+
+
+DETECTOR_PAIRS: tuple[str, ...] = ("paper", "ours")
+"""Named (ERD/ERS, ErrP) detector pairs: seed 000's chosen pairs, and ours."""
+
+
+def make_detector_pair(name: str = "ours") -> tuple[Pipeline, Pipeline]:
+    """Return unfitted ``(erd_detector, errp_detector)`` of the named pair.
+
+    ``"paper"``: db4 energy shares + RBF SVM, AAR(7) + polynomial SVM, both after CAR
+    and the 8-30 Hz Chebyshev (seed 000, Tables II-III). ``"ours"``: log energies of the
+    mu and beta wavelet levels + RBF SVM (:data:`ERD_VARIANT`), and
+    :func:`make_errp_detector_ours`.
+    """
+    check_option("detectors", name, DETECTOR_PAIRS)
+    if name == "paper":
+        return make_erd_detector(), make_errp_detector()
+    return make_erd_detector(**ERD_VARIANT), make_errp_detector_ours()

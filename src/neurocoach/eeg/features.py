@@ -357,3 +357,46 @@ class AARFeatures(TransformerMixin, BaseEstimator):
         else:
             feats = a[:, T // 2 :, :].mean(axis=1)
         return feats.reshape(n, ch * order)
+
+
+class BinMeans(TransformerMixin, BaseEstimator):
+    """Time-domain features: each channel's mean over consecutive bins of samples.
+
+    The classic single-trial ErrP feature (Ferrez & Millán 2008; Chavarriaga, Sobolewski
+    & Millán 2014): the low-passed waveform itself, down-sampled. Averaging ``bin_samples``
+    samples is a boxcar low-pass before the down-sampling.
+
+    Parameters
+    ----------
+    bin_samples : int, default 10
+        Samples per bin (10 at 200 Hz: 50 ms, a 20 Hz feature rate).
+
+    Attributes
+    ----------
+    n_channels_in_, n_times_in_ : int
+        Epoch shape seen in ``fit``; trailing samples that do not fill a bin are dropped.
+    """
+
+    def __init__(self, bin_samples: int = 10) -> None:
+        self.bin_samples = bin_samples
+
+    def fit(self, X: np.ndarray, y: np.ndarray | None = None) -> BinMeans:
+        """Record the epoch shape; returns ``self``."""
+        X = check_epochs(X)
+        check_int("bin_samples", self.bin_samples, min_value=1, max_value=X.shape[2])
+        self.n_channels_in_, self.n_times_in_ = X.shape[1], X.shape[2]
+        return self
+
+    def transform(self, X: np.ndarray) -> np.ndarray:
+        """Return bin means, shape (n_epochs, n_channels * (n_times // bin_samples))."""
+        check_is_fitted(self)
+        X = check_epochs(X)
+        if X.shape[1:] != (self.n_channels_in_, self.n_times_in_):
+            raise InputError(
+                f"X must have epochs of shape {(self.n_channels_in_, self.n_times_in_)} "
+                f"as in fit; got {X.shape[1:]}."
+            )
+        n_bins = X.shape[2] // self.bin_samples
+        cut = X[:, :, : n_bins * self.bin_samples]
+        return cut.reshape(X.shape[0], X.shape[1], n_bins, self.bin_samples).mean(-1).reshape(
+            X.shape[0], -1)

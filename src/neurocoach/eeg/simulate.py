@@ -171,13 +171,18 @@ class EEGSimulatorParams:
     # --- ErrP ----------------------------------------------------------------------------
     errp_latencies_s: tuple[float, float, float] = (0.25, 0.35, 0.50)
     """Peak latencies after flight onset of the positive, negative, positive peaks, s."""
-    errp_amplitudes_uv: tuple[float, float, float] = (2.0, -4.0, 4.0)
-    """Peak amplitudes at Cz (weight 1) of the three components, µV (signed)."""
-    errp_widths_s: tuple[float, float, float] = (0.04, 0.05, 0.08)
-    """Standard deviations of the Gaussian components, seconds."""
+    errp_amplitudes_uv: tuple[float, float, float] = (4.0, -7.0, 8.0)
+    """Peak amplitudes at Cz (weight 1) of the three components, µV (signed).
+
+    Mid-range of published error-minus-correct difference waves at fronto-central
+    sites, a few to about 10 µV (Ferrez & Millán 2008, IEEE TBME 55(3); Chavarriaga,
+    Sobolewski & Millán 2014, Front. Neurosci. 8:208)."""
+    errp_widths_s: tuple[float, float, float] = (0.05, 0.06, 0.10)
+    """Standard deviations of the Gaussian components, seconds (the late positivity is
+    the broadest, as in the same sources)."""
     errp_weights: tuple[float, ...] = (0.4, 0.4, 0.3, 0.3, 0.7, 1.0, 0.6)
     """ErrP topography (C3, C4, P3, P4, Fz, Cz, Pz): fronto-central midline, max Cz."""
-    errp_jitter_s: float = 0.05
+    errp_jitter_s: float = 0.03
     """Standard deviation of the per-trial latency shift of the whole ErrP, seconds."""
     errp_amplitude_cv: float = 0.3
     """Coefficient of variation of the per-trial ErrP amplitude (lognormal scale)."""

@@ -98,6 +98,11 @@ class Seed000Config:
         Automaton update rule (:data:`neurocoach.learn.automaton.RULES`).
     planning : {"probability", "reward"}
         Plan by the highest probability (II.D) or the highest cumulative reward (IV.B).
+    detectors : {"ours", "paper"}
+        The detector pair the online loop uses
+        (:func:`neurocoach.eeg.detectors.make_detector_pair`). Both pairs are always
+        cross-validated and reported; on plausible simulated people the seed's pairs
+        are near chance (see the README), so ours is the default.
     alpha, reward, penalty : float
         Automaton constants (seed 000: 0.05, +0.01, -0.01).
     """
@@ -112,6 +117,7 @@ class Seed000Config:
     bins_per_dim: int = 2
     rule: str = "normalised"
     planning: str = "probability"
+    detectors: str = "ours"
     alpha: float = 0.05
     reward: float = 0.01
     penalty: float = -0.01
@@ -127,6 +133,7 @@ class Seed000Config:
         check_int("bins_per_dim", self.bins_per_dim, min_value=1, max_value=3)
         check_option("rule", self.rule, RULES)
         check_option("planning", self.planning, PLANNING)
+        check_option("detectors", self.detectors, det.DETECTOR_PAIRS)
 
     @classmethod
     def preset(cls, size: str, **overrides: Any) -> Seed000Config:
@@ -218,14 +225,18 @@ def calibrate(config: Seed000Config, panel: Panel, rng_seed: int) -> Calibration
     failed = np.concatenate(failures)
     X_erd, y_erd = det.erd_epochs(trials_v, DEFAULT_PARAMS)
     X_errp, y_errp = det.errp_epochs(trials_v, failed, DEFAULT_PARAMS)
-    metrics = {}
-    for name, make, X, y, key in (("erd", det.make_erd_detector, X_erd, y_erd, 1000),
-                                  ("errp", det.make_errp_detector, X_errp, y_errp, 1001)):
-        scores = det.cross_validate_detector(make(), X, y, 5,
-                                             rng=stream(rng_seed, _CALIBRATION, key))
-        metrics[name] = {k: v for k, v in scores.items() if k != "y_pred"}
-    erd = det.make_erd_detector().fit(X_erd, y_erd)
-    errp = det.make_errp_detector().fit(X_errp, y_errp)
+    metrics: dict[str, Any] = {}
+    for p, pair in enumerate(det.DETECTOR_PAIRS):
+        erd_pipe, errp_pipe = det.make_detector_pair(pair)
+        for name, pipe, X, y in (("erd", erd_pipe, X_erd, y_erd),
+                                 ("errp", errp_pipe, X_errp, y_errp)):
+            scores = det.cross_validate_detector(
+                pipe, X, y, 5, rng=stream(rng_seed, _CALIBRATION, 1000 + 2 * p + (name == "errp")))
+            metrics.setdefault(pair, {})[name] = {
+                k: v for k, v in scores.items() if k != "y_pred"}
+    erd, errp = det.make_detector_pair(config.detectors)
+    erd.fit(X_erd, y_erd)
+    errp.fit(X_errp, y_errp)
     phases = phase_slices(DEFAULT_PARAMS)
     decoder = FeedbackDecoder(
         erd, errp,
@@ -251,7 +262,9 @@ def _apply(automaton: LearningAutomaton, library: ThrowLibrary, trial: Trial) ->
     if trial.reward is None:
         return
     automaton.update(trial.state, trial.action, trial.reward > 0)
-    library.add(trial.state, trial.action, ThrowParameters(**trial.params),
+    params = {k: np.asarray(v) for k, v in trial.params.items() if k != "pan_rad"}
+    library.add(trial.state, trial.action,
+                ThrowParameters(**params).rotated(-trial.params["pan_rad"]),
                 rewarded=trial.reward > 0)
 
 
@@ -289,7 +302,8 @@ def teach(
                     feedback.errp_probability, feedback.errp_detected, feedback.reward,
                     {"q": throw.q[t].tolist(), "qdot": throw.qdot[t].tolist(),
                      "release_position_m": throw.release_position_m[t].tolist(),
-                     "release_velocity_mps": throw.release_velocity_mps[t].tolist()},
+                     "release_velocity_mps": throw.release_velocity_mps[t].tolist(),
+                     "pan_rad": float(box.pan_rad[t])},
                 )
                 store.add_trial(trial)
                 _apply(automaton, library, trial)
@@ -305,10 +319,20 @@ ROBOT_ARM = HumanArm()
 MuJoCo is the learning issue's)."""
 
 
-def robot_demonstration(mean: ThrowParameters, n: int, rng: np.random.Generator) -> Throw:
-    """The robot throws a cell's mean release ``n`` times, retargeted onto its arm."""
-    q, qdot = retarget(ROBOT_ARM, mean.q, mean.release_position_m, mean.release_velocity_mps)
-    return enact(np.tile(q, (n, 1)), np.tile(qdot, (n, 1)), ROBOT_ARM, rng=rng)
+def robot_demonstration(mean: ThrowParameters, box: RingConfiguration,
+                        rng: np.random.Generator) -> Throw:
+    """The robot throws a cell's mean (box-frame) throw at each box, on its own arm.
+
+    The waist turns the throw to the box's pan, then the release is retargeted onto
+    the robot's arm (:func:`~neurocoach.robot.imitation.retarget`) and performed with
+    the robot's execution noise.
+    """
+    n = len(box)
+    turned = mean.rotated(float(box.pan_rad[0]))
+    q, qdot = retarget(ROBOT_ARM, np.tile(turned.q, (n, 1)),
+                       np.tile(turned.release_position_m, (n, 1)),
+                       np.tile(turned.release_velocity_mps, (n, 1)))
+    return enact(q, qdot, ROBOT_ARM, rng=rng)
 
 
 def robot_test(
@@ -331,7 +355,7 @@ def robot_test(
             outcomes = [(False, None)] * n
             params = [{}] * n
         else:
-            throw = robot_demonstration(library.throw_for(state, int(plan[state])), n, rng)
+            throw = robot_demonstration(library.throw_for(state, int(plan[state])), box, rng)
             result = simulate_throws(throw.release_position_m, throw.release_velocity_mps, box)
             outcomes = list(zip(result.success.tolist(), result.miss_radial_m.tolist()))
             params = [{}] * n
@@ -367,7 +391,7 @@ def coach(
                     continue
                 if condition == "robot":
                     demo = None if plan[state] < 0 else robot_demonstration(
-                        library.throw_for(int(state), int(plan[state])), n, rng)
+                        library.throw_for(int(state), int(plan[state])), box, rng)
                     demonstrator_arm = ROBOT_ARM
                 else:
                     demo = trainer.throw(box, rng)
@@ -466,7 +490,10 @@ def run(
                                         rng_seed, advance)
         plan = robot_test(config, sapm, library, store, run_id, rng_seed, advance)
         coach(config, panel, plan, library, store, run_id, rng_seed, advance)
-        metrics = {k: calibration.metrics[k] for k in ("erd", "errp")}
+        used = calibration.metrics[config.detectors]
+        metrics = {"erd": {**used["erd"], "pair": config.detectors},
+                   "errp": {**used["errp"], "pair": config.detectors},
+                   "pairs": {k: calibration.metrics[k] for k in det.DETECTOR_PAIRS}}
         results = summarise(store, run_id, metrics, plan, len(library),
                             calibration.quantiser.n_actions)
         results["calibration"] = calibration.metrics["calibration"]

@@ -12,13 +12,20 @@ def _pct(value: float | None) -> str:
 
 
 def detector_table(results: dict[str, Any]) -> Table:
-    table = Table(title="Detectors, 5-fold cross-validated (seed 000 Tables II and IV)")
+    used = results["detectors"]["erd"]["pair"]
+    table = Table(title="Detectors, 5-fold cross-validated on the calibration set "
+                        f"(the loop uses pair '{used}'; seed 000 Tables II and IV)")
     for col in ("detector", "accuracy", "sensitivity", "specificity",
                 "seed: accuracy", "seed: sens.", "seed: spec."):
         table.add_column(col, justify="right" if col != "detector" else "left")
-    for name, label in (("erd", "ERD/ERS: wavelet + RBF SVM"),
-                        ("errp", "ErrP: AAR + polynomial SVM")):
-        ours = results["detectors"][name]
+    labels = {
+        ("paper", "erd"): "paper ERD/ERS: db4 energy % + RBF SVM",
+        ("paper", "errp"): "paper ErrP: AAR(7) 8-30 Hz + poly SVM",
+        ("ours", "erd"): "ours ERD/ERS: db4 log energy + RBF SVM",
+        ("ours", "errp"): "ours ErrP: 1-10 Hz waveform + shrinkage LDA",
+    }
+    for (pair, name), label in labels.items():
+        ours = results["detectors"]["pairs"][pair][name]
         seed = results["seed_reported"]["detectors"][name]
         table.add_row(label, _pct(ours["accuracy"]), _pct(ours["sensitivity"]),
                       _pct(ours["specificity"]), _pct(seed["accuracy"]),

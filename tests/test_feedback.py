@@ -3,10 +3,18 @@
 import numpy as np
 
 from neurocoach.bci.feedback import PENALTY, REWARD, FeedbackDecoder
+from neurocoach.bci.protocol import TrialEvents
+from neurocoach.bci.source import SimulatedSession, TrialRecording
+from neurocoach.eeg.simulate import DEFAULT_PARAMS, phase_slices
+from neurocoach.people.throw_parameters import ThrowParameters
+from neurocoach.people.throwers import ExpertThrower
+from neurocoach.world.ring_throw import draw_configurations
+
+EVENTS = TrialEvents(0.0, 0.1, 0.2, 0.3, 0.4)  # at 10 Hz: windows [1, 2) and [0, 3)
 
 
-class Fixed:
-    """A stand-in detector that answers with the trial's marker sample."""
+class MarkerDetector:
+    """A stand-in detector that answers with the first sample of channel ``channel``."""
 
     def __init__(self, channel):
         self.channel = channel
@@ -18,24 +26,46 @@ class Fixed:
         return X[:, self.channel, 0] * 3.0
 
 
+def recording(erd_marker, errp_marker):
+    eeg = np.zeros((2, 4))
+    eeg[0, 1] = erd_marker  # first sample of the ERD/ERS window
+    eeg[1, 0] = errp_marker  # first sample of the ErrP input
+    params = ThrowParameters(np.zeros(5), np.zeros(5), np.zeros(3), np.zeros(3))
+    return TrialRecording(eeg, 10.0, EVENTS, params, np.zeros(18), None, None)
+
+
 def test_decision_table_of_seed_000():
-    trials = np.zeros((3, 2, 4))
-    trials[0, 0, 0], trials[0, 1, 0] = 1, -1  # throw seen, no ErrP
-    trials[1, 0, 0], trials[1, 1, 0] = 1, 1  # throw seen, ErrP
-    trials[2, 0, 0], trials[2, 1, 0] = -1, 1  # no ERD/ERS: ErrP not analysed
-    decoder = FeedbackDecoder(Fixed(0), Fixed(1), lambda x: x, lambda x: x)
-    ok, error, unused = decoder.decode(trials)
-    assert (ok.erd_detected, ok.errp_detected, ok.reward) == (True, False, REWARD)
-    assert ok.success is True
+    decoder = FeedbackDecoder(MarkerDetector(0), MarkerDetector(1))
+    ok, error, unused = decoder.decode([recording(1, -1), recording(1, 1), recording(-1, 1)])
+    assert (ok.erd_detected, ok.errp_detected, ok.reward, ok.success) == (True, False, REWARD, True)
     assert (error.errp_detected, error.reward, error.success) == (True, PENALTY, False)
     assert error.errp_probability > 0.5 > ok.errp_probability
     assert (unused.erd_detected, unused.errp_detected, unused.reward) == (False, None, None)
     assert unused.success is None
 
 
-def test_one_trial_decodes_as_it_does_in_a_batch():
+def test_windows_follow_the_trial_markers():
+    events = TrialEvents.from_params(DEFAULT_PARAMS)
+    slices = phase_slices(DEFAULT_PARAMS)
+    assert events.erd_window(DEFAULT_PARAMS.sfreq_hz) == slices["mpe"]
+    assert events.errp_input(DEFAULT_PARAMS.sfreq_hz) == slice(0, slices["flight"].stop)
+    shifted = TrialEvents.from_params(DEFAULT_PARAMS, start_s=2.0)
+    assert shifted.erd_window(200.0) == slice(600, 800)
+
+
+def test_one_recording_decodes_as_it_does_in_a_batch():
     rng = np.random.default_rng(0)
-    trials = rng.normal(size=(6, 2, 4))
-    decoder = FeedbackDecoder(Fixed(0), Fixed(1), lambda x: x, lambda x: x)
-    batch = decoder.decode(trials)
-    assert [decoder.decode(t)[0] for t in trials] == batch
+    recordings = [recording(*rng.normal(size=2)) for _ in range(6)]
+    decoder = FeedbackDecoder(MarkerDetector(0), MarkerDetector(1))
+    assert [decoder.decode([r])[0] for r in recordings] == decoder.decode(recordings)
+
+
+def test_simulated_session_yields_a_recording_per_throw_with_the_truth():
+    rng = np.random.default_rng(1)
+    box = draw_configurations(np.zeros(5, dtype=int), rng)
+    recordings = list(SimulatedSession(ExpertThrower(), DEFAULT_PARAMS, box, rng).recordings())
+    assert len(recordings) == 5
+    for r in recordings:
+        assert r.eeg_v.shape == (7, 690)
+        assert r.action_vector.shape == (18,)
+        assert isinstance(r.success, bool)

@@ -134,3 +134,27 @@ def test_resume_after_sigkill_ends_with_the_uninterrupted_results(
     resumed = seed000.run(run_dir, resume=True)
     assert comparable(resumed) == comparable(uninterrupted)
     assert count_trials(store) == seed000.total_trials(tiny_config())
+
+
+def test_exploration_mode_lets_the_automaton_choose_and_is_reproducible(tmp_path):
+    config = seed000.Seed000Config.preset("small", **{**TINY, "n_experts": 1},
+                                          teaching_mode="automaton")
+    first = seed000.run(tmp_path / "a", config, rng_seed=3)
+    again = seed000.run(tmp_path / "b", config, rng_seed=3)
+    assert comparable(first) == comparable(again)
+    db = sqlite3.connect(tmp_path / "a" / STORE_FILENAME)
+    actions = [a for (a,) in db.execute(
+        "SELECT t.action FROM trials t JOIN sessions s ON s.session_id = t.session_id "
+        "WHERE s.phase = 'teaching'")]
+    db.close()
+    # roulette draws over 2**18 actions: almost every throw is a new cell
+    assert len(set(actions)) > 0.9 * len(actions)
+
+
+def test_bad_config_values_are_refused_by_name():
+    with pytest.raises(InputError, match="teaching_mode must be one of"):
+        seed000.Seed000Config(teaching_mode="robot")
+    with pytest.raises(InputError, match="detectors must be one of"):
+        seed000.Seed000Config(detectors="magic")
+    with pytest.raises(InputError, match="size must be one of"):
+        seed000.Seed000Config.preset("huge")

@@ -5,17 +5,19 @@ system waits 800 ms for an ErrP. An ErrP means the thrower saw a failure (a pena
 ErrP means success (a reward); when no ERD/ERS is detected the ErrP is not analysed and
 the trial is not used.
 
-:class:`FeedbackDecoder` holds the two fitted detectors and the function that cuts a
-detector's input out of a trial, so a live stream only has to supply the same trial
-array (channels x samples up to the decision point) that the simulator supplies.
+:class:`FeedbackDecoder` holds the two fitted detectors and cuts each detector's input
+out of a :class:`~neurocoach.bci.source.TrialRecording` by the trial's own markers, so a
+live stream only has to supply recordings as the simulator does.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from neurocoach.bci.source import TrialRecording
 
 REWARD = 1.0
 PENALTY = -1.0
@@ -68,36 +70,31 @@ class FeedbackDecoder:
     Parameters
     ----------
     erd_detector, errp_detector : fitted scikit-learn classifiers
-        Positive class 1 = ERD/ERS present / ErrP present.
-    erd_input, errp_input : callable
-        ``f(trials) -> X``: cut each detector's input from whole trials of shape
-        (n_trials, n_channels, n_times).
+        Positive class 1 = ERD/ERS present / ErrP present. The ERD/ERS detector takes
+        the motor planning and execution window, shape (n, n_channels, n_mpe); the ErrP
+        detector the trial up to the end of the 800 ms wait (see
+        :meth:`neurocoach.bci.protocol.TrialEvents.errp_input`).
     """
 
-    def __init__(
-        self,
-        erd_detector,
-        errp_detector,
-        erd_input: Callable[[np.ndarray], np.ndarray],
-        errp_input: Callable[[np.ndarray], np.ndarray],
-    ) -> None:
+    def __init__(self, erd_detector, errp_detector) -> None:
         self.erd_detector = erd_detector
         self.errp_detector = errp_detector
-        self.erd_input = erd_input
-        self.errp_input = errp_input
 
-    def decode(self, trials: np.ndarray) -> list[Feedback]:
-        """Decode whole trials of shape (n_trials, n_channels, n_times).
+    def decode(self, recordings: Sequence[TrialRecording]) -> list[Feedback]:
+        """Decode recordings, each from its own samples and markers only.
 
-        Each trial is decoded from its own samples only, exactly as one trial at a
-        time; passing several is a speed-up.
+        Decoding several at once gives what decoding them one at a time gives; it is
+        a speed-up. All recordings must share window lengths (one protocol).
         """
-        trials = np.asarray(trials)
-        if trials.ndim == 2:
-            trials = trials[None]
-        erd = self.erd_detector.predict(self.erd_input(trials)).astype(bool)
-        p_error = errp_probability(self.errp_detector, self.errp_input(trials))
-        errp = self.errp_detector.predict(self.errp_input(trials)).astype(bool)
+        erd_x = np.stack([r.eeg_v[:, r.events.erd_window(r.sfreq_hz)] for r in recordings])
+        errp_x = np.stack([r.eeg_v[:, r.events.errp_input(r.sfreq_hz)] for r in recordings])
+        return self.decode_windows(erd_x, errp_x)
+
+    def decode_windows(self, erd_x: np.ndarray, errp_x: np.ndarray) -> list[Feedback]:
+        """Decode already-cut detector inputs, shapes (n, n_channels, n_times)."""
+        erd = self.erd_detector.predict(erd_x).astype(bool)
+        p_error = errp_probability(self.errp_detector, errp_x)
+        errp = self.errp_detector.predict(errp_x).astype(bool)
         out = []
         for found, p, err in zip(erd, p_error, errp):
             if not found:

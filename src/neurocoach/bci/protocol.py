@@ -11,68 +11,56 @@ flight        0.8 s     the ball flies; an ErrP if the thrower sees a failure
 decide        0.65 s    ErrP detection and the SAPM update, the thrower at rest
 ============  ========  ==========================================================
 
-The loop is written against these events, not against the simulator: a live source
-(a Lab Streaming Layer marker stream beside the EEG stream) supplies the same
-``TrialEvents`` with times from its own clock.
+The durations live in :class:`neurocoach.eeg.simulate.EEGSimulatorParams` (the
+simulator emits that timeline); here they become markers. The loop and the decoder are
+written against :class:`TrialEvents`, not against the simulator: a live source (a Lab
+Streaming Layer marker stream beside the EEG stream) supplies the same events with
+times on its own clock.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
-PHASES = ("fixation", "mpe", "flight", "decide")
-
-
-@dataclass(frozen=True)
-class TrialTimeline:
-    """Phase durations of one online trial, in seconds (seed 000's defaults)."""
-
-    fixation_s: float = 1.0
-    mpe_s: float = 1.0
-    flight_s: float = 0.8
-    decide_s: float = 0.65
-
-    @property
-    def duration_s(self) -> float:
-        return self.fixation_s + self.mpe_s + self.flight_s + self.decide_s
-
-    def onsets_s(self) -> dict[str, float]:
-        """Return each phase's onset relative to the trial start, in seconds."""
-        durations = (self.fixation_s, self.mpe_s, self.flight_s, self.decide_s)
-        starts = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
-        return dict(zip(PHASES, starts.tolist()))
-
-    def window_samples(self, phase: str, sfreq_hz: float) -> slice:
-        """Return the sample range of ``phase`` within a trial sampled at ``sfreq_hz``."""
-        onset = self.onsets_s()[phase]
-        duration = getattr(self, f"{phase}_s")
-        start = int(round(onset * sfreq_hz))
-        return slice(start, start + int(round(duration * sfreq_hz)))
+from neurocoach.eeg.simulate import EEGSimulatorParams
 
 
 @dataclass(frozen=True)
 class TrialEvents:
-    """The markers of one trial on a source's clock, in seconds.
+    """The markers of one trial, in seconds from the first sample of its EEG.
 
-    ``release_s`` is when the ball left the hand (the system starts waiting 800 ms for
-    an ErrP from the ERD/ERS onset; in the simulator both coincide with the MPE end).
+    ``release_s`` is the end of motor execution, when the ball leaves the hand and the
+    system starts waiting 800 ms for an ErrP (seed 000 measures that wait from the
+    ERD/ERS onset; in the simulator the throw ends the MPE window).
     """
 
-    trial_start_s: float
+    fixation_s: float
     mpe_onset_s: float
     release_s: float
     flight_end_s: float
     decision_s: float
 
     @classmethod
-    def from_timeline(cls, timeline: TrialTimeline, trial_start_s: float) -> TrialEvents:
-        onsets = timeline.onsets_s()
-        return cls(
-            trial_start_s=trial_start_s,
-            mpe_onset_s=trial_start_s + onsets["mpe"],
-            release_s=trial_start_s + onsets["flight"],
-            flight_end_s=trial_start_s + onsets["decide"],
-            decision_s=trial_start_s + timeline.duration_s,
-        )
+    def from_params(cls, params: EEGSimulatorParams, start_s: float = 0.0) -> TrialEvents:
+        """Events of a trial on the simulator's timeline, starting at ``start_s``."""
+        mpe = start_s + params.fixation_s
+        release = mpe + params.mpe_s
+        flight_end = release + params.flight_s
+        return cls(start_s, mpe, release, flight_end, flight_end + params.decide_s)
+
+    def sample(self, time_s: float, sfreq_hz: float) -> int:
+        """Return the index of the sample at ``time_s``."""
+        return int(round(time_s * sfreq_hz))
+
+    def erd_window(self, sfreq_hz: float) -> slice:
+        """Samples of motor planning and execution (the ERD/ERS detector's input)."""
+        return slice(self.sample(self.mpe_onset_s, sfreq_hz), self.sample(self.release_s, sfreq_hz))
+
+    def errp_input(self, sfreq_hz: float) -> slice:
+        """Samples from the trial's start to the end of the 800 ms wait (ErrP input).
+
+        Everything an online system holds when it must decide; the ErrP detector
+        filters it causally and keeps the flight window.
+        """
+        return slice(self.sample(self.fixation_s, sfreq_hz),
+                     self.sample(self.flight_end_s, sfreq_hz))

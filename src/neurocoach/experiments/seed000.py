@@ -33,13 +33,13 @@ from typing import Any
 import numpy as np
 
 from neurocoach._validate import InputError, check_int, check_option
-from neurocoach.bci.feedback import FeedbackDecoder
+from neurocoach.bci.feedback import Feedback, FeedbackDecoder
+from neurocoach.bci.source import SimulatedSession, TrialRecording, simulated_recordings
 from neurocoach.eeg import detectors as det
 from neurocoach.eeg.simulate import (
     DEFAULT_PARAMS,
     EEGSimulatorParams,
     draw_subject,
-    phase_slices,
     simulate_trials,
 )
 from neurocoach.learn.automaton import PLANNING, RULES, LearningAutomaton
@@ -52,7 +52,7 @@ from neurocoach.people.throwers import (
     make_expert_panel,
 )
 from neurocoach.people.arm import HumanArm
-from neurocoach.robot.imitation import retarget
+from neurocoach.robot.imitation import joints_from_junctions, retarget
 from neurocoach.robot.throw_library import ThrowLibrary, ThrowParameters, plan_actions
 from neurocoach.store.run_store import RunStore, Trial
 from neurocoach.world.ring_throw import (
@@ -66,6 +66,7 @@ from neurocoach.world.ring_throw import (
 logger = logging.getLogger(__name__)
 
 SIZES = ("small", "paper")
+TEACHING_MODES = ("expert", "automaton")
 KIND = "seed000"
 
 _PANEL, _CALIBRATION, _TEACHING, _TEST, _COACHING = range(5)
@@ -103,6 +104,8 @@ class Seed000Config:
         (:func:`neurocoach.eeg.detectors.make_detector_pair`). Both pairs are always
         cross-validated and reported; on plausible simulated people the seed's pairs
         are near chance (see the README), so ours is the default.
+    teaching_mode : {"expert", "automaton"}
+        Who chooses each teaching throw (see :func:`teach`).
     alpha, reward, penalty : float
         Automaton constants (seed 000: 0.05, +0.01, -0.01).
     """
@@ -118,6 +121,7 @@ class Seed000Config:
     rule: str = "normalised"
     planning: str = "probability"
     detectors: str = "ours"
+    teaching_mode: str = "expert"
     alpha: float = 0.05
     reward: float = 0.01
     penalty: float = -0.01
@@ -134,6 +138,7 @@ class Seed000Config:
         check_option("rule", self.rule, RULES)
         check_option("planning", self.planning, PLANNING)
         check_option("detectors", self.detectors, det.DETECTOR_PAIRS)
+        check_option("teaching_mode", self.teaching_mode, TEACHING_MODES)
 
     @classmethod
     def preset(cls, size: str, **overrides: Any) -> Seed000Config:
@@ -182,23 +187,6 @@ def session_configuration(rng: np.random.Generator, state: int, n: int) -> RingC
     return one.subset(np.zeros(n, dtype=int))
 
 
-def record_throws(
-    expert: ExpertThrower, brain: EEGSimulatorParams, config: RingConfiguration,
-    rng: np.random.Generator,
-) -> tuple[Throw, Any, np.ndarray]:
-    """Throws of one expert, their outcomes, and the EEG of the trials (the source).
-
-    The thrower sees each outcome; an ErrP follows every failure. Returns the throws,
-    the :class:`~neurocoach.world.ring_throw.ThrowOutcome` and whole-trial EEG of shape
-    (n, n_channels, n_times) in volts.
-    """
-    throw = expert.throw(config, rng)
-    outcome = simulate_throws(throw.release_position_m, throw.release_velocity_mps, config)
-    n = len(throw)
-    eeg = simulate_trials(np.ones(n, bool), ~outcome.success, rng, brain)
-    return throw, outcome, eeg
-
-
 # ------------------------------------------------------------------- calibration
 @dataclass
 class Calibration:
@@ -237,12 +225,7 @@ def calibrate(config: Seed000Config, panel: Panel, rng_seed: int) -> Calibration
     erd, errp = det.make_detector_pair(config.detectors)
     erd.fit(X_erd, y_erd)
     errp.fit(X_errp, y_errp)
-    phases = phase_slices(DEFAULT_PARAMS)
-    decoder = FeedbackDecoder(
-        erd, errp,
-        erd_input=lambda x: x[:, :, phases["mpe"]],
-        errp_input=lambda x: x[:, :, : phases["flight"].stop],
-    )
+    decoder = FeedbackDecoder(erd, errp)
     quantiser = ActionQuantiser.from_samples(np.concatenate(actions), config.bins_per_dim)
     metrics["calibration"] = {
         "n_trials": int(len(trials_v)),
@@ -272,15 +255,22 @@ def teach(
     config: Seed000Config, panel: Panel, calibration: Calibration, store: RunStore,
     run_id: int, rng_seed: int, advance: Callable[[int], None],
 ) -> tuple[LearningAutomaton, list[LearningAutomaton], ThrowLibrary]:
-    """The online phase; returns the averaged SAPM, the experts' SAPMs and the library."""
+    """The online phase; returns the averaged SAPM, the experts' SAPMs and the library.
+
+    ``config.teaching_mode`` picks who chooses the throw: ``"expert"`` (the default:
+    the expert throws as they would, the automaton learns from the measured, quantised
+    action) or ``"automaton"`` (exploration: the automaton draws an action by its
+    roulette wheel and the expert enacts it, see :func:`enact_action`).
+    """
     n_actions = calibration.quantiser.n_actions
+    n = config.throws_per_session
     library = ThrowLibrary()
     automata = []
     for e, (expert, brain) in enumerate(zip(panel.experts, panel.brains)):
         automaton = _new_automaton(config, n_actions)
         for state in range(N_STATES):
             rng = stream(rng_seed, _TEACHING, e, state)
-            box = session_configuration(rng, state, config.throws_per_session)
+            box = session_configuration(rng, state, n)
             session_id, completed = store.session(
                 run_id, "teaching", f"expert-{e}", state,
                 {"distance_m": float(box.distance_m[0]), "tilt_rad": float(box.tilt_rad[0]),
@@ -290,27 +280,73 @@ def teach(
             for trial in done:  # the log is the source of truth: replay it
                 _apply(automaton, library, trial)
             advance(len(done))
-            if completed or len(done) == config.throws_per_session:
-                continue
-            throw, outcome, eeg = record_throws(expert, brain, box, rng)
-            actions = calibration.quantiser.index(throw.action_vector)
-            for t in range(len(done), config.throws_per_session):
-                feedback = calibration.decoder.decode(eeg[t])[0]
-                trial = Trial(
-                    session_id, t, state, int(actions[t]), bool(outcome.success[t]),
-                    float(outcome.miss_radial_m[t]), feedback.erd_detected,
-                    feedback.errp_probability, feedback.errp_detected, feedback.reward,
-                    {"q": throw.q[t].tolist(), "qdot": throw.qdot[t].tolist(),
-                     "release_position_m": throw.release_position_m[t].tolist(),
-                     "release_velocity_mps": throw.release_velocity_mps[t].tolist(),
-                     "pan_rad": float(box.pan_rad[t])},
-                )
-                store.add_trial(trial)
-                _apply(automaton, library, trial)
+            if len(done) < n and config.teaching_mode == "expert":
+                recordings = list(SimulatedSession(expert, brain, box, rng).recordings())
+                recordings = recordings[len(done):]
+                actions = calibration.quantiser.index(
+                    np.stack([r.action_vector for r in recordings]))
+                for t, rec, action, feedback in zip(
+                    range(len(done), n), recordings, actions,
+                    calibration.decoder.decode(recordings),
+                ):
+                    _record(store, automaton, library, session_id, t, state, int(action),
+                            rec, feedback, float(box.pan_rad[t]))
+                    advance(1)
+            for t in range(len(done), n) if config.teaching_mode == "automaton" else ():
+                trial_rng = stream(rng_seed, _TEACHING, e, state, 1 + t)
+                action = automaton.select(state, trial_rng)
+                one_box = box.subset(np.array([t]))
+                throw = enact_action(expert, state, action, one_box, library,
+                                     calibration.quantiser, trial_rng)
+                rec = simulated_recordings(throw, one_box, brain, trial_rng)[0]
+                _record(store, automaton, library, session_id, t, state, action, rec,
+                        calibration.decoder.decode([rec])[0], float(box.pan_rad[t]))
                 advance(1)
-            store.complete_session(session_id)
+            if not completed:
+                store.complete_session(session_id)
         automata.append(automaton)
     return LearningAutomaton.mean(automata), automata, library
+
+
+def _record(store: RunStore, automaton: LearningAutomaton, library: ThrowLibrary,
+            session_id: int, t: int, state: int, action: int, rec: TrialRecording,
+            feedback: Feedback, pan_rad: float) -> None:
+    """Commit one teaching trial to the store, then let the learner see it."""
+    trial = Trial(
+        session_id, t, state, action, bool(rec.success), rec.miss_radial_m,
+        feedback.erd_detected, feedback.errp_probability, feedback.errp_detected,
+        feedback.reward,
+        {"q": rec.throw.q.tolist(), "qdot": rec.throw.qdot.tolist(),
+         "release_position_m": rec.throw.release_position_m.tolist(),
+         "release_velocity_mps": rec.throw.release_velocity_mps.tolist(),
+         "pan_rad": pan_rad},
+    )
+    store.add_trial(trial)
+    _apply(automaton, library, trial)
+
+
+def enact_action(expert: ExpertThrower, state: int, action: int, box: RingConfiguration,
+                 library: ThrowLibrary, quantiser: ActionQuantiser,
+                 rng: np.random.Generator) -> Throw:
+    """A person enacts an action index chosen for them (exploration), with motor noise.
+
+    A cell somebody already threw is enacted as its mean throw (turned to the box's
+    pan, retargeted onto the person's arm); a never-visited cell as the joint motion
+    closest to the centre of its 18-dimensional cell
+    (:func:`~neurocoach.robot.imitation.joints_from_junctions`), starting from the
+    person's own aimed throw. Most of the 2**18 cell centres are not throws anyone
+    would make, which is what exploration over this action space costs.
+    """
+    arm = expert.arm
+    if (state, action) in library:
+        mean = library.throw_for(state, action).rotated(float(box.pan_rad[0]))
+        q, qdot = retarget(arm, mean.q[None], mean.release_position_m[None],
+                           mean.release_velocity_mps[None])
+    else:
+        lo, hi = np.radians(expert.elevation_range_deg)
+        aimed = expert.intended_throw(box, np.array([(lo + hi) / 2]))
+        q, qdot = joints_from_junctions(arm, quantiser.centres(np.array([action])), aimed.q)
+    return enact(q, qdot, arm, expert.joint_noise_rad, expert.velocity_noise_fraction, rng)
 
 
 # ---------------------------------------------------------------------- the robot

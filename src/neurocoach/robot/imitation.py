@@ -66,3 +66,45 @@ def retarget(
     velocity = np.array(release_velocity_mps, dtype=float, ndmin=2)
     qdot = (np.linalg.pinv(jac) @ velocity[..., None])[..., 0]
     return q, qdot
+
+
+def joints_from_junctions(
+    arm: HumanArm,
+    action_vector: np.ndarray,
+    q_start: np.ndarray,
+    *,
+    damping: float = 1e-3,
+    iterations: int = 50,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles and velocities closest to an 18-number junction action.
+
+    Parameters
+    ----------
+    arm : HumanArm
+        The arm that will perform it.
+    action_vector : ndarray of shape (n, 18)
+        Shoulder, elbow, wrist positions (m) then velocities (m/s), as
+        :meth:`HumanArm.action_vector` orders them (for example a quantiser cell's
+        centre, which no arm may reach exactly).
+    q_start : ndarray of shape (n, 5)
+        Initial posture (rad).
+
+    Returns
+    -------
+    q, qdot : ndarray of shape (n, 5)
+        Damped least squares fit of the nine junction coordinates, then the
+        least-squares joint velocities for the nine junction velocities.
+    """
+    target = np.array(action_vector, dtype=float, ndmin=2)
+    positions, velocities = target[:, :9], target[:, 9:]
+    q = np.array(q_start, dtype=float, ndmin=2)
+    eye = np.eye(9) * damping**2
+    for _ in range(iterations):
+        error = positions - arm.junction_positions_m(q)[:, :3].reshape(-1, 9)
+        jac = arm.junction_jacobians(q)[:, :3].reshape(-1, 9, 5)
+        step = np.linalg.solve(jac @ np.swapaxes(jac, 1, 2) + eye, error[..., None])
+        q = q + (np.swapaxes(jac, 1, 2) @ step)[..., 0]
+    q = arm.clip_to_limits(q)
+    jac = arm.junction_jacobians(q)[:, :3].reshape(-1, 9, 5)
+    qdot = (np.linalg.pinv(jac) @ velocities[..., None])[..., 0]
+    return q, qdot

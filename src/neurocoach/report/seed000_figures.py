@@ -69,7 +69,8 @@ def _coaching(results: dict[str, Any], path: Path) -> None:
     ax.set_xticks(x, [f"{d} ft" for d in DISTANCES])
     ax.set_ylim(0, 1)
     ax.set_ylabel('children\'s throws within 6"')
-    ax.set_title("Coaching: robot vs human demonstrator")
+    ax.set_title("Coaching: robot vs human demonstrator\n(ours: all 9 pan-tilt bins; "
+                 "seed: tilt [0,10), pan [-15,0))", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -234,3 +234,14 @@ def test_bad_state_or_action_is_refused():
         a.update(2, 0, True)
     with pytest.raises(InputError, match="action must lie in"):
         a.update(0, 4, True)
+
+
+def test_select_without_a_generator_uses_the_automatons_seed():
+    a = LearningAutomaton(1, 50, seed=3)
+    b = LearningAutomaton(1, 50, seed=3)
+    draws = [a.select(0) for _ in range(20)]
+    assert draws == [b.select(0) for _ in range(20)]
+    assert len(set(draws)) > 1
+    from neurocoach.learn import LearningAutomaton as exported
+
+    assert exported is LearningAutomaton

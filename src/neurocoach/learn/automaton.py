@@ -139,6 +139,8 @@ class LearningAutomaton:
         cumulative sums ``c_j``, a uniform ``r`` in [0, 1), and action ``j`` chosen when
         ``c_j < r < c_{j+1}`` -- which gives action ``j`` the probability of the next
         sorted action, and is undefined for ``r <= c_1``: we draw ``r`` again there.
+    seed : int, numpy.random.Generator or None, default None
+        Source of :meth:`select`'s draws when it is not given a generator.
 
     Attributes
     ----------
@@ -156,6 +158,7 @@ class LearningAutomaton:
         reward: float = 0.01,
         penalty: float = -0.01,
         selection: str = "exact",
+        seed: int | np.random.Generator | None = None,
     ) -> None:
         self.n_states = check_int("n_states", n_states, min_value=1)
         self.n_actions = check_int("n_actions", n_actions, min_value=2)
@@ -170,6 +173,7 @@ class LearningAutomaton:
             max_inclusive=False,
         )
         self.selection = check_option("selection", selection, SELECTIONS)
+        self._rng = np.random.default_rng(seed)
         self._rows = [_SparseRow(1.0 / self.n_actions) for _ in range(self.n_states)]
         self._reward_rows = [_SparseRow(0.0) for _ in range(self.n_states)]
         self._n_updates = np.zeros(self.n_states, dtype=np.int64)
@@ -254,9 +258,13 @@ class LearningAutomaton:
         row.values /= total
 
     # ------------------------------------------------------------ choosing
-    def select(self, state: int, rng: np.random.Generator) -> int:
-        """Draw an action for ``state`` by the roulette wheel named by ``selection``."""
+    def select(self, state: int, rng: np.random.Generator | None = None) -> int:
+        """Draw an action for ``state`` by the roulette wheel named by ``selection``.
+
+        ``rng`` defaults to the automaton's own generator (see ``seed``).
+        """
         state = self._check_state(state)
+        rng = self._rng if rng is None else rng
         if self.selection == "exact":
             return self._select_exact(self._rows[state], rng)
         return self._select_paper(self._rows[state], rng)

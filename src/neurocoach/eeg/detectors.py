@@ -7,7 +7,11 @@
 * **ErrP detector** (perceived failure): CAR -> Chebyshev 8-30 Hz (causal) -> Fz,
   Cz, Pz -> 7th-order AAR parameters -> standardise -> SVM with a polynomial kernel,
   ``C = 1``, degree ``d = 3`` (Table III b, best). The kernel is the textbook (and
-  MATLAB ``fitcsvm``) form ``(x . x' + 1)^d``, i.e. sklearn ``gamma=1, coef0=1``.
+  MATLAB ``fitcsvm``) form ``(g x . x' + 1)^d`` with ``g = 1 / n_features`` on the
+  standardised features (sklearn ``gamma="scale"``, ``coef0=1``). The seed gives no
+  scale; with ``g = 1`` the kernel values reach ``(n_features + 1)^3`` and libsvm needed
+  147 s to fit 2,000 epochs on this machine (versus 1.2 s), which makes the seed's
+  18,000-trial protocol infeasible, with no gain in accuracy.
 
 What each detector sees, and what an online system has at decision time
 ------------------------------------------------------------------------
@@ -254,7 +258,7 @@ def make_errp_detector(
     ripple_db: float = DEFAULT_RIPPLE_DB,
     aar_order: int = 7,
     update_coefficient: float = 0.0085,
-    gamma: float = 1.0,
+    gamma: float | str = "scale",
     coef0: float = 1.0,
 ) -> Pipeline:
     """ErrP (perceived failure) detector of seed 000.
@@ -285,7 +289,8 @@ def make_errp_detector(
         :class:`~neurocoach.eeg.features.AARFeatures` settings (7, 0.0085).
     gamma, coef0
         sklearn polynomial kernel ``(gamma x.x' + coef0)^degree``; the defaults give
-        ``(x.x' + 1)^degree``.
+        ``(x.x' / n_features + 1)^degree`` on standardised features (see the module
+        docstring for why not ``gamma = 1``).
 
     Returns
     -------
@@ -295,7 +300,8 @@ def make_errp_detector(
     """
     C = check_float("C", C, min_value=0.0, min_inclusive=False)
     degree = check_int("degree", degree, min_value=1, max_value=10)
-    gamma = check_float("gamma", gamma, min_value=0.0, min_inclusive=False)
+    if gamma != "scale":
+        gamma = check_float("gamma", gamma, min_value=0.0, min_inclusive=False)
     coef0 = check_float("coef0", coef0)
     steps = _front(channels, sfreq_hz, band_hz, picks, order, ripple_db, window)
     steps += [

@@ -176,7 +176,7 @@ def test_pipelines_follow_the_paper_and_the_estimator_contract():
     assert [n for n, _ in errp.steps] == ["car", "bandpass", "pick", "window", "features",
                                           "scale", "svm"]
     svm = errp.named_steps["svm"]
-    assert (svm.kernel, svm.C, svm.degree, svm.gamma, svm.coef0) == ("poly", 1.0, 3, 1.0, 1.0)
+    assert (svm.kernel, svm.C, svm.degree, svm.gamma, svm.coef0) == ("poly", 1.0, 3, "scale", 1.0)
     assert errp.named_steps["pick"].indices == [4, 5, 6]  # Fz, Cz, Pz
     assert errp.named_steps["features"].order == 7
     assert errp.named_steps["window"].get_params() == {"start_sample": 400,

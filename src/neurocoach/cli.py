@@ -26,6 +26,13 @@ app = typer.Typer(
 console = Console()
 
 
+def _add_subcommands() -> None:
+    from neurocoach.cli_eeg import data_app, decode_app
+
+    app.add_typer(data_app, name="data", help="Simulate, write and read EEG datasets.")
+    app.add_typer(decode_app, name="decode", help="Benchmark the seeds' EEG decoders.")
+
+
 @app.callback()
 def _root() -> None:
     """Teach a robot arm a ball game from human brain signals, then let it coach."""
@@ -62,7 +69,7 @@ def demo(
         check_option("--size", size, seed000.SIZES)
         rng_seed = _seed(seed)
         config = seed000.Seed000Config.preset(size)
-        run_dir = rd.new_run_dir(out, "seed000")
+        run_dir = rd.new_run_dir(out, "seed000", resumable=True)
     columns = (TextColumn("[bold]seed 000 loop"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())
     with Progress(*columns, console=console, transient=False) as progress:
@@ -75,6 +82,9 @@ def demo(
     for table in all_tables(results):
         console.print(table)
     console.print(f"Run directory: {run_dir} (results.json, figures, {'run.sqlite'})")
+
+
+_add_subcommands()
 
 
 def main(argv: list[str] | None = None) -> int:

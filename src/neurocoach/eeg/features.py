@@ -56,7 +56,8 @@ from sklearn.utils.validation import check_is_fitted
 from neurocoach._validate import InputError, check_float, check_int, check_option
 from neurocoach.eeg.preprocess import _check_same_channels, check_epochs
 
-__all__ = ["WaveletEnergy", "AARFeatures", "wavelet_energy_percent", "aar_kalman"]
+__all__ = ["WaveletEnergy", "AARFeatures", "AAR", "BinMeans", "wavelet_energy_percent",
+           "aar_kalman"]
 
 logger = logging.getLogger(__name__)
 
@@ -119,7 +120,13 @@ class WaveletEnergy(TransformerMixin, BaseEstimator):
         energy and a "percentage of energy" is one of the window's energy.
     include_coefficients : bool
         Also append the raw coefficients of the chosen detail levels (volts), as the
-        paper's 114-per-channel "wavelet coefficient" feature suggests.
+        paper's 114-per-channel "wavelet coefficient" feature suggests. The 114 cannot
+        be reproduced from the windows the paper describes: D4 + D5 of a 1 s window at
+        200 Hz hold 19 + 13 = 32 coefficients (MATLAB's default symmetric extension)
+        or 20 (periodization); 114 needs a 1079-1094-sample window (about 5.4 s)
+        with symmetric extension, or all five detail levels of a 115-116-sample
+        window with periodization. We keep the two energy percentages the text
+        names (and these coefficients as an option).
     output : {'percent', 'log_energy'}
         ``'percent'`` (default, seed 000): each level's share of the total
         coefficient energy, in %. It is blind to a power change that leaves the
@@ -400,3 +407,36 @@ class BinMeans(TransformerMixin, BaseEstimator):
         cut = X[:, :, : n_bins * self.bin_samples]
         return cut.reshape(X.shape[0], X.shape[1], n_bins, self.bin_samples).mean(-1).reshape(
             X.shape[0], -1)
+
+
+class AAR(AARFeatures):
+    """7th-order adaptive AR parameters per channel: the final estimate at the epoch's end.
+
+    The estimator is the Kalman filter of :func:`aar_kalman` (Schlögl 2000; random-walk
+    state, update coefficient ``UC = 0.0085`` by default, a memory of about
+    ``1/UC = 118`` samples). Unlike :class:`AARFeatures`' default, the feature vector is
+    ``a(T)``, the estimate after the epoch's last sample, so it uses nothing after the
+    epoch (online-safe) and is what the Kalman AAR literature calls "the AAR parameters
+    of a trial".
+
+    Parameters
+    ----------
+    order : int
+        Model order (default 7, seed 000).
+    update_coefficient : float
+        Kalman update coefficient ``UC`` in (0, 1).
+    summary : {'last', 'mean_second_half'}
+        ``'last'`` (default) as above; ``'mean_second_half'`` as in
+        :class:`AARFeatures`.
+
+    Notes
+    -----
+    Input ``(n_epochs, n_channels, n_times)``; output ``(n_epochs, n_channels * order)``,
+    channel-major, coefficients in lag order ``a_1..a_p`` with the convention
+    ``y(t) = a_1 y(t-1) + ... + a_p y(t-p) + e(t)`` (statsmodels' ``AutoReg`` sign).
+    """
+
+    def __init__(self, order: int = 7, update_coefficient: float = 0.0085,
+                 summary: str = "last") -> None:
+        super().__init__(order=order, update_coefficient=update_coefficient,
+                         summary=summary)

@@ -18,12 +18,13 @@ _PACKAGES = ("neurocoach", "numpy", "scipy", "scikit-learn", "mne", "PyWavelets"
              "gymnasium", "mujoco", "dm-control", "gymnasium-robotics", "matplotlib")
 
 
-def new_run_dir(out: Path | None, prefix: str) -> Path:
+def new_run_dir(out: Path | None, prefix: str, *, resumable: bool = False) -> Path:
     """Create and return the run directory.
 
     ``out`` may name a directory that does not exist yet or an empty one; a directory
     that holds anything is refused, so nothing is ever overwritten. Without ``out`` a
-    fresh ``runs/<prefix>-<timestamp>`` is made.
+    fresh ``runs/<prefix>-<timestamp>`` is made. ``resumable`` commands mention
+    ``--resume`` in the refusal.
     """
     if out is None:
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -36,10 +37,8 @@ def new_run_dir(out: Path | None, prefix: str) -> Path:
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is a file; give a new or empty directory.")
     if out.is_dir() and any(out.iterdir()):
-        raise InputError(
-            f"--out {out} already holds files; choose a new directory, or continue a "
-            "stopped run with --resume."
-        )
+        hint = ", or continue a stopped run with --resume" if resumable else ""
+        raise InputError(f"--out {out} already holds files; choose a new directory{hint}.")
     out.mkdir(parents=True, exist_ok=True)
     return out
 

@@ -512,7 +512,7 @@ def run(
     else:
         config = config or Seed000Config.preset("small")
         rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
-        run_dir = rd.new_run_dir(run_dir, KIND)
+        run_dir = rd.new_run_dir(run_dir, KIND, resumable=True)
         store = run_store.create(run_dir)
         run_id = store.add_run(KIND, config.to_dict(), rng_seed)
     if on_total:

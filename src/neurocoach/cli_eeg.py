@@ -1,0 +1,122 @@
+"""EEG commands: ``neurocoach data simulate`` and ``neurocoach decode benchmark``.
+
+Two :class:`typer.Typer` apps, :data:`data_app` and :data:`decode_app`, for the main
+command to add (``app.add_typer(data_app, name="data")``, and ``decode``). Bad input
+raises :class:`~neurocoach._validate.InputError`, which the main entry point prints
+as one line with exit status 2.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import typer
+
+from neurocoach._validate import InputError, check_int, check_option
+
+__all__ = ["data_app", "decode_app"]
+
+logger = logging.getLogger(__name__)
+
+data_app = typer.Typer(add_completion=False, no_args_is_help=True,
+                       help="Datasets: simulate EEG recordings as real files.",
+                       pretty_exceptions_enable=False)
+decode_app = typer.Typer(add_completion=False, no_args_is_help=True,
+                         help="Decoders: the seeds' decoding protocols.",
+                         pretty_exceptions_enable=False)
+
+
+def _int(name: str, value: str, lo: int, hi: int) -> int:
+    try:
+        number = int(value)
+    except ValueError:
+        raise InputError(f"{name} must be an integer; got {value!r}.") from None
+    return check_int(name, number, min_value=lo, max_value=hi)
+
+
+@data_app.command("simulate")
+def simulate(
+    paradigm: str = typer.Option(..., help="seed000 (7 ch, 200 Hz, ball throw) or seed001 "
+                                 "(32 ch, 256 Hz, five baskets)."),
+    subjects: str = typer.Option("2", help="Number of simulated subjects."),
+    out: Path = typer.Option(..., help="New (or empty) directory; never overwritten."),
+    format: str = typer.Option("bids", "--format", help="bids, edf, brainvision or fif."),
+    sessions: str = typer.Option("2", help="Sessions per subject."),
+    trials: str = typer.Option("50", help="seed000: throws per session."),
+    runs: str = typer.Option("2", help="seed001: runs (5 x 10 movements) per session."),
+    seed: str = typer.Option("0", help="Random seed (non-negative integer)."),
+) -> None:
+    """Simulate a dataset and write it as real EEG files with labelled events."""
+    from neurocoach.eeg.io.dataset import FORMATS, PARADIGMS, simulate_dataset, write_dataset
+    from neurocoach.experiments.run_dir import new_run_dir
+
+    check_option("--paradigm", paradigm, PARADIGMS)
+    check_option("--format", format, FORMATS)
+    n_sub = _int("--subjects", subjects, 1, 1000)
+    n_ses = _int("--sessions", sessions, 1, 100)
+    n_tr = _int("--trials", trials, 2, 100000)
+    n_runs = _int("--runs", runs, 1, 1000)
+    rng_seed = _int("--seed", seed, 0, 2**63 - 1)
+    folder = new_run_dir(out, "dataset")
+    recs = simulate_dataset(paradigm, n_sub, rng_seed, n_sessions=n_ses,
+                            trials_per_session=n_tr, runs_per_session=n_runs)
+    files = write_dataset(recs, folder, format, rng_seed=rng_seed)
+    typer.echo(f"wrote {len(files)} {format} recordings of {n_sub} subjects "
+               f"({paradigm}) to {folder}")
+
+
+@decode_app.command("benchmark")
+def benchmark(
+    paradigm: str = typer.Option(..., help="seed000 or seed001."),
+    data: Optional[Path] = typer.Option(None, help="Directory of recordings (default: "
+                                        "simulate one)."),
+    size: str = typer.Option("small", help="small or paper (simulated data only)."),
+    out: Path = typer.Option(..., help="New (or empty) directory; never overwritten."),
+    seed: str = typer.Option("0", help="Random seed (non-negative integer)."),
+) -> None:
+    """Run a seed's decoding protocol; print the tables beside the seed's numbers."""
+    from neurocoach.experiments.decode_benchmark import SIZES, run_benchmark
+    from neurocoach.experiments.run_dir import new_run_dir
+
+    check_option("--paradigm", paradigm, tuple(SIZES))
+    check_option("--size", size, ("small", "paper"))
+    rng_seed = _int("--seed", seed, 0, 2**31 - 1)
+    if data is not None and not Path(data).is_dir():
+        raise InputError(f"--data {data}: not a directory of recordings.")
+    folder = new_run_dir(out, f"decode-{paradigm}")
+    result = run_benchmark(paradigm, folder, size=size, data=data, rng_seed=rng_seed)
+    for line in _table_lines(result):
+        typer.echo(line)
+    typer.echo(f"Run directory: {folder} (benchmark.json, CSV tables, figures)")
+
+
+def _table_lines(result: dict) -> list[str]:
+    rep = result["seed_reported"]
+    lines = [f"{'participant':<14}{'detector':<9}{'feature':<34}{'classifier':<22}{'cv':<11}"
+             f"{'acc':>6}{'bal':>6}{'auc':>6}  seed"]
+    for r in result["tables"]["classifiers"]:
+        seed = ""
+        if result["paradigm"] == "seed000" and r.get("source") == "seed000 Table II pair":
+            key = r["classifier"].split(" ")[0]
+            key = "svm" if key.startswith("svm") else key
+            v = rep["table_ii"].get(key, {}).get(r["detector"], {}).get(r["feature"])
+            seed = f"{100 * v:.2f} %" if v is not None else ""
+        elif result["paradigm"] == "seed001" and r.get("source") == "seed001 pair" \
+                and r["detector"] == "errp5":
+            p = r.get("participant", "")[:2]
+            m = rep["confusion"].get(p)
+            seed = f"{100 * np.mean(np.diag(m)):.2f} % (mean diagonal)" if m else ""
+        auc = "" if r["auc"] is None else f"{r['auc']:.2f}"
+        if r["accuracy"] is None:
+            numbers = f"{'not fitted: ' + r.get('error', '')[:60]}"
+        else:
+            numbers = f"{r['accuracy']:6.2f}{r['balanced_accuracy']:6.2f}{auc:>6}"
+        lines.append(f"{r.get('participant', ''):<14}{r['detector']:<9}{r['feature'][:33]:<34}"
+                     f"{r['classifier'][:21]:<22}{r['cv'][:10]:<11}{numbers}  {seed}")
+    lines.append("Simulated accuracies say nothing about real data until real data is run "
+                 "(--data DIR).")
+    return lines
+

@@ -1,0 +1,314 @@
+"""A fair comparison of learners on the same trials: common random numbers.
+
+Learners choose different actions, so they cannot literally share a reward stream.
+What they share is the world's randomness, keyed by what happened rather than by when:
+
+* The outcome of throw ``t`` of action ``a`` in state ``s`` of run ``r`` -- whether it went
+  in, and the uniform draw that decides whether the decoder gets it wrong -- is element
+  ``t`` of the stream keyed ``(kind, r, s, a)`` (:class:`TableWorld`; the physics world of
+  the junction cells keys each throw by ``(kind, r, s, a, t)`` directly). Two learners
+  that throw ``a`` in ``s`` for the ``t``-th time see the same throw and the same decoder
+  error, whatever they did before; a learner's choices cannot change what any throw does.
+* The decoder is a binary channel (:func:`~neurocoach.learn.noisy_rewards.decode_outcomes`)
+  fed with that draw, so at every decoder accuracy the same throws are decoded, and a
+  better decoder's errors are a subset of a worse one's.
+* A learner's own randomness (exploration, ties) comes from the stream keyed
+  ``(learner kind, crc32(learner name), accuracy index, batch)``, independent of the
+  world. Runs are processed in batches: one learner object holds the rows
+  ``(run, state)`` of a batch of runs (they are independent, and its arrays are then
+  large enough for numpy to pay), so a learner's draws depend on the batch size, which
+  the config records; the world's do not.
+
+Each batch steps all rows together: trial ``t`` of every state, then trial ``t + 1``. After
+``b`` trials per state, for each budget ``b``, the learner *plans* one action per state,
+and the plan is scored by an evaluator that measures the planned throw on fresh throws
+(throws no learner ever saw, from their own streams). A run's score is the planned
+throws' mean success over the oracle's (:func:`oracle_ratio`); rows report the mean over
+runs and a 95 % Student-t interval.
+
+The module is generic: worlds and evaluators are anything with the methods of
+:class:`TableWorld` and :class:`TableEvaluator`.
+"""
+
+from __future__ import annotations
+
+import logging
+import zlib
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from neurocoach._validate import InputError, check_float, check_int
+from neurocoach.learn._common import keyed_generator
+from neurocoach.learn.noisy_rewards import (
+    REWARD_MODELS,
+    RewardModel,
+    channel_rates,
+    decode_outcomes,
+    make_reward_model,
+)
+
+logger = logging.getLogger(__name__)
+
+__all__ = [
+    "TableWorld",
+    "TableEvaluator",
+    "LearnerSpec",
+    "LearnerRun",
+    "run_learners",
+    "oracle_ratio",
+    "mean_and_ci95",
+]
+
+
+class TableWorld:
+    """Throw outcomes from success probabilities, on keyed tapes, for a batch of runs.
+
+    The learners see the runs of a batch as one table of ``n_rows = len(runs) * n_states``
+    independent rows; row ``i`` is state ``i % n_states`` of run ``runs[i // n_states]``.
+
+    Parameters
+    ----------
+    success_probability : ndarray of shape (n_states, n_actions)
+        Each action's probability of going in (measured by physics).
+    rng_seed, kind : int
+        The seed and the key of the world's streams.
+    max_trials : int
+        Length of every tape: the most times one action can be thrown in one state.
+    runs : sequence of int
+        The runs of the batch.
+
+    Notes
+    -----
+    The tape of ``(run, state, action)`` is the stream keyed ``(kind, run, state, action)``
+    drawn as ``random((max_trials, 2))``: column 0 decides the outcome (success when below
+    the action's probability), column 1 the decoder's error. Element ``t`` is the same
+    for any ``max_trials > t``. Tapes are held as float32 (their resolution, 2**-24,
+    is far below any probability measured here).
+    """
+
+    def __init__(self, success_probability, rng_seed: int, kind: int, max_trials: int,
+                 runs) -> None:
+        p = np.asarray(success_probability, dtype=float)
+        if p.ndim != 2 or not np.all((p >= 0) & (p <= 1)):
+            raise InputError("success_probability must be a 2-D array of probabilities.")
+        self.success_probability = p
+        self.n_states, self.n_actions = p.shape
+        self.runs = tuple(check_int("runs[i]", r, min_value=0) for r in runs)
+        if not self.runs:
+            raise InputError("runs must name at least one run; got ().")
+        self.n_rows = len(self.runs) * self.n_states
+        self.max_trials = check_int("max_trials", max_trials, min_value=1)
+        self._tapes = np.empty((len(self.runs), self.n_states, self.n_actions,
+                                self.max_trials, 2), dtype=np.float32)
+        for i, run in enumerate(self.runs):
+            for s in range(self.n_states):
+                for a in range(self.n_actions):
+                    self._tapes[i, s, a] = keyed_generator(rng_seed, kind, run, s, a).random(
+                        (self.max_trials, 2))
+
+    def row_state(self, rows) -> np.ndarray:
+        """The state of each row."""
+        return np.asarray(rows) % self.n_states
+
+    def outcomes(self, rows, actions, occurrence) -> tuple[np.ndarray, np.ndarray]:
+        """True outcomes and decoder-error draws of throws, each shape (n,).
+
+        Parameters
+        ----------
+        rows, actions : ndarray of int, shape (n,)
+        occurrence : ndarray of int, shape (n,)
+            How many times each action was already thrown in its row (``t``).
+        """
+        occurrence = np.asarray(occurrence)
+        if np.any(occurrence >= self.max_trials):
+            raise InputError(f"an action was thrown more than max_trials={self.max_trials} times.")
+        rows = np.asarray(rows)
+        run, state = np.divmod(rows, self.n_states)
+        draws = self._tapes[run, state, actions, occurrence].astype(float)
+        success = draws[:, 0] < self.success_probability[state, actions]
+        return success, draws[:, 1]
+
+
+class TableEvaluator:
+    """Scores planned actions by success rates measured on fresh throws.
+
+    Parameters
+    ----------
+    success_probability : ndarray of shape (n_states, n_actions)
+        Measured independently of the :class:`TableWorld`'s table.
+    """
+
+    def __init__(self, success_probability) -> None:
+        self.success_probability = np.asarray(success_probability, dtype=float)
+
+    def __call__(self, rows, actions) -> np.ndarray:
+        state = np.asarray(rows) % self.success_probability.shape[0]
+        return self.success_probability[state, np.asarray(actions)]
+
+
+class _Occurrences:
+    """Per-(row, action) throw counter: dense for small action spaces, else a dict."""
+
+    def __init__(self, n_rows: int, n_actions: int) -> None:
+        self._dense = np.zeros((n_rows, n_actions), dtype=np.int64) if (
+            n_rows * n_actions <= 10**7) else None
+        self._sparse: dict[tuple[int, int], int] = {}
+
+    def take(self, rows, actions) -> np.ndarray:
+        if self._dense is not None:
+            t = self._dense[rows, actions].copy()
+            self._dense[rows, actions] += 1
+            return t
+        out = np.empty(len(rows), dtype=np.int64)
+        for i, key in enumerate(zip(rows.tolist(), actions.tolist())):
+            out[i] = self._sparse.get(key, 0)
+            self._sparse[key] = out[i] + 1
+        return out
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """A learner of the comparison.
+
+    Parameters
+    ----------
+    name : str
+        The row's name, e.g. ``"thompson+posterior"``.
+    make : callable
+        ``make(n_rows, reward_model) -> learner`` with ``select(states, rng)``,
+        ``update(states, actions, observed, rng)`` and ``plan(rng)``.
+    reward : {"raw", "surrogate", "posterior"}
+        The reward model it is given.
+    action_space : str
+        ``"grid"`` or ``"junction"``.
+    """
+
+    name: str
+    make: Callable[[int, RewardModel], object]
+    reward: str = "raw"
+    action_space: str = "grid"
+
+    def __post_init__(self) -> None:
+        if self.reward not in REWARD_MODELS:
+            raise InputError(f"reward must be one of {REWARD_MODELS}; got {self.reward!r}.")
+
+    @property
+    def key(self) -> int:
+        """A stable number for the learner's stream key."""
+        return zlib.crc32(self.name.encode())
+
+
+@dataclass
+class LearnerRun:
+    """What one learner did in one batch of runs at one decoder accuracy.
+
+    Attributes
+    ----------
+    spec : LearnerSpec
+    accuracy : float
+    planned_success : dict of int to ndarray of shape (n_runs, n_states)
+        For each budget, the planned throw's measured success in each run and state.
+    winning_share : ndarray of shape (max_budget,) or None
+        Share of rows whose trial-``t`` action was a winning action.
+    """
+
+    spec: LearnerSpec
+    accuracy: float
+    planned_success: dict[int, np.ndarray]
+    winning_share: np.ndarray | None
+
+
+def run_learners(entries: Sequence[tuple[LearnerSpec, float, int]], world, evaluator, *,
+                 batch: int, budgets: Sequence[int], rng_seed: int, learner_kind: int,
+                 winning: np.ndarray | None = None) -> list[LearnerRun]:
+    """Run learners in lockstep over one batch of runs.
+
+    All learners throw trial ``t`` of every row before any throws trial ``t + 1``, so a
+    world that flies throws through physics flies them together; the outcomes do not
+    depend on this order (they are keyed by run, state, action and ``t``).
+
+    Parameters
+    ----------
+    entries : sequence of (LearnerSpec, float, int)
+        Each learner with the balanced accuracy of its symmetric binary channel (in
+        (0.5, 1]) and that accuracy's index (part of the learner's stream key).
+    world : TableWorld or alike
+        ``n_rows``, ``n_states``, ``n_actions`` and ``outcomes(rows, actions, occurrence)``.
+    evaluator : callable
+        ``evaluator(rows, actions) -> success`` on fresh throws.
+    batch : int
+        The batch's index (part of every learner's stream key).
+    budgets : sequence of int
+        Trials per state after which the plan is scored.
+    rng_seed, learner_kind : int
+        Seed and key of the learners' streams.
+    winning : ndarray of bool, shape (n_states, n_actions), optional
+        The winning actions (for the Fig. 6 curve).
+
+    Returns
+    -------
+    list of LearnerRun
+        One per entry, in order.
+    """
+    budgets = sorted({check_int("budget", b, min_value=1) for b in budgets})
+    rows = np.arange(world.n_rows)
+    n_runs = world.n_rows // world.n_states
+    active = []
+    for spec, accuracy, index in entries:
+        check_float("accuracy", accuracy, min_value=0.5, max_value=1.0, min_inclusive=False)
+        e_plus, e_minus = channel_rates(accuracy)
+        learner = spec.make(world.n_rows, make_reward_model(spec.reward, e_plus, e_minus))
+        rng = keyed_generator(rng_seed, learner_kind, spec.key, index, batch)
+        share = None if winning is None else np.empty(budgets[-1])
+        active.append((learner, rng, _Occurrences(world.n_rows, world.n_actions),
+                       (e_plus, e_minus), LearnerRun(spec, float(accuracy), {}, share)))
+    state = rows % world.n_states
+    for t in range(budgets[-1]):
+        actions = [np.asarray(learner.select(rows, rng), dtype=np.int64)
+                   for learner, rng, *_ in active]
+        occurrence = [counter.take(rows, a) for (_, _, counter, _, _), a in zip(active, actions)]
+        success, error_draw = world.outcomes(np.tile(rows, len(active)), np.concatenate(actions),
+                                             np.concatenate(occurrence))
+        for i, (learner, rng, _, rates, record) in enumerate(active):
+            part = slice(i * len(rows), (i + 1) * len(rows))
+            observed = decode_outcomes(success[part], error_draw[part], *rates)
+            learner.update(rows, actions[i], observed, rng)
+            if record.winning_share is not None:
+                record.winning_share[t] = winning[state, actions[i]].mean()
+            if t + 1 in budgets:
+                plan = np.asarray(learner.plan(rng), dtype=np.int64)
+                record.planned_success[t + 1] = np.asarray(
+                    evaluator(rows, plan), dtype=float).reshape(n_runs, world.n_states)
+    return [record for *_, record in active]
+
+
+def oracle_ratio(planned_success, oracle_success) -> np.ndarray:
+    """Each run's mean planned success over the oracle's mean success.
+
+    Parameters
+    ----------
+    planned_success : ndarray of shape (n_runs, n_states)
+    oracle_success : ndarray of shape (n_states,)
+
+    Returns
+    -------
+    ndarray of shape (n_runs,)
+    """
+    planned = np.atleast_2d(np.asarray(planned_success, dtype=float))
+    oracle = np.asarray(oracle_success, dtype=float)
+    if planned.shape[1] != oracle.shape[0] or oracle.sum() <= 0:
+        raise InputError("planned_success must be (n_runs, n_states) and the oracle positive.")
+    return planned.sum(axis=1) / oracle.sum()
+
+
+def mean_and_ci95(values) -> tuple[float, tuple[float, float]]:
+    """Mean and 95 % Student-t interval of per-run values (a point for one run)."""
+    v = np.asarray(values, dtype=float)
+    mean = float(v.mean())
+    if len(v) < 2:
+        return mean, (mean, mean)
+    half = float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / np.sqrt(len(v)))
+    return mean, (mean - half, mean + half)

@@ -79,3 +79,17 @@ def _check_range(name: str, value: int, lo: int | None, hi: int | None) -> None:
         lo_s = "-inf" if lo is None else str(lo)
         hi_s = "inf" if hi is None else str(hi)
         raise InputError(f"{name} must lie in [{lo_s}, {hi_s}]; got {value}.")
+
+
+MAX_SEED = 2**63 - 1
+
+
+def parse_int(name: str, text: str, *, min_value: int | None = None,
+              max_value: int | None = None) -> int:
+    """Parse a command-line integer, e.g. ``--seed``, and check its range."""
+    try:
+        number = int(text)
+    except (TypeError, ValueError):
+        lo = "" if min_value is None else f" >= {min_value}"
+        raise InputError(f"{name} must be an integer{lo}; got {text!r}.") from None
+    return check_int(name, number, min_value=min_value, max_value=max_value)

@@ -15,7 +15,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from neurocoach._validate import InputError, check_int, check_option
+from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
 
 app = typer.Typer(
     add_completion=False,
@@ -41,13 +41,6 @@ def _root() -> None:
     """Teach a robot arm a ball game from human brain signals, then let it coach."""
 
 
-def _seed(value: str) -> int:
-    try:
-        number = int(value)
-    except ValueError:
-        raise InputError(f"--seed must be a non-negative integer; got {value!r}.") from None
-    return check_int("--seed", number, min_value=0, max_value=2**63 - 1)
-
 
 @app.command()
 def demo(
@@ -70,7 +63,7 @@ def demo(
         run_dir, config, rng_seed = resume, None, 0
     else:
         check_option("--size", size, seed000.SIZES)
-        rng_seed = _seed(seed)
+        rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
         config = seed000.Seed000Config.preset(size)
         run_dir = rd.new_run_dir(out, "seed000", resumable=True)
     columns = (TextColumn("[bold]seed 000 loop"), BarColumn(), MofNCompleteColumn(),

@@ -15,7 +15,7 @@ from typing import Optional
 import numpy as np
 import typer
 
-from neurocoach._validate import InputError, check_int, check_option
+from neurocoach._validate import InputError, check_option, parse_int
 
 __all__ = ["data_app", "decode_app"]
 
@@ -30,11 +30,7 @@ decode_app = typer.Typer(add_completion=False, no_args_is_help=True,
 
 
 def _int(name: str, value: str, lo: int, hi: int) -> int:
-    try:
-        number = int(value)
-    except ValueError:
-        raise InputError(f"{name} must be an integer; got {value!r}.") from None
-    return check_int(name, number, min_value=lo, max_value=hi)
+    return parse_int(name, value, min_value=lo, max_value=hi)
 
 
 @data_app.command("simulate")

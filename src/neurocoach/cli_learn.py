@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from neurocoach._validate import InputError, check_int, check_option
+from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
 
 learn_app = typer.Typer(
     add_completion=False,
@@ -32,13 +32,6 @@ console = Console()
 def _root() -> None:
     """Compare learners on noisy brain rewards (seed 000's Fig. 6, ours)."""
 
-
-def _seed(value: str) -> int:
-    try:
-        number = int(value)
-    except ValueError:
-        raise InputError(f"--seed must be a non-negative integer; got {value!r}.") from None
-    return check_int("--seed", number, min_value=0, max_value=2**63 - 1)
 
 
 def summary_table(results: dict, accuracy: float = 0.9, budget: int = 50) -> Table:
@@ -68,7 +61,7 @@ def compare(
     from neurocoach.experiments import run_dir as rd
 
     check_option("--size", size, lc.SIZES)
-    rng_seed = _seed(seed)
+    rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
     config = lc.CompareConfig.preset(size)
     directory = rd.new_run_dir(out, lc.KIND)  # refuses a directory that holds anything
     columns = (TextColumn("[bold]learner comparison (runs)"), BarColumn(),

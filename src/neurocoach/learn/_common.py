@@ -103,6 +103,19 @@ def check_distribution(name: str, probabilities, shape: tuple[int, int]) -> np.n
     return p
 
 
+
+def check_state_batch(states, n_states: int) -> np.ndarray:
+    """Return a batch of distinct state indices in ``[0, n_states)`` as int64, shape (n,)."""
+    s = np.atleast_1d(np.asarray(states))
+    if s.ndim != 1 or s.dtype.kind not in "iu":
+        raise InputError(f"states must be a 1-D array of ints; got {states!r}.")
+    if s.size and (s.min() < 0 or s.max() >= n_states):
+        bad = s[(s < 0) | (s >= n_states)][0]
+        raise InputError(f"states must lie in [0, {n_states - 1}]; got {bad}.")
+    if s.size > 1 and np.any(np.diff(np.sort(s)) == 0):
+        raise InputError("states of one batch must be distinct.")
+    return s.astype(np.int64, copy=False)
+
 class BatchLearner:
     """Base of the flat learners: ``n_states`` x ``n_actions`` cells and a reward model.
 
@@ -145,15 +158,7 @@ class BatchLearner:
 
     # ------------------------------------------------------------------ checks
     def _check_states(self, states) -> np.ndarray:
-        s = np.atleast_1d(np.asarray(states))
-        if s.ndim != 1 or s.dtype.kind not in "iu":
-            raise InputError(f"states must be a 1-D array of ints; got {states!r}.")
-        if s.size and (s.min() < 0 or s.max() >= self.n_states):
-            bad = s[(s < 0) | (s >= self.n_states)][0]
-            raise InputError(f"states must lie in [0, {self.n_states - 1}]; got {bad}.")
-        if s.size > 1 and np.any(np.diff(np.sort(s)) == 0):
-            raise InputError("states of one batch must be distinct.")
-        return s.astype(np.int64, copy=False)
+        return check_state_batch(states, self.n_states)
 
     def _check_actions(self, actions, n: int) -> np.ndarray:
         a = np.atleast_1d(np.asarray(actions))

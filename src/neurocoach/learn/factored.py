@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from neurocoach._validate import InputError, check_float, check_int, check_option
-from neurocoach.learn._common import random_argmax
+from neurocoach.learn._common import check_state_batch, random_argmax
 from neurocoach.learn.linear_automata import lri_step
 from neurocoach.learn.noisy_rewards import RawReward, RewardModel, check_observed
 
@@ -110,15 +110,7 @@ class FactoredAutomaton:
         return (a[:, None] // self._radix) % np.asarray(self.dims)
 
     def _check_states(self, states) -> np.ndarray:
-        s = np.atleast_1d(np.asarray(states))
-        if s.ndim != 1 or s.dtype.kind not in "iu":
-            raise InputError(f"states must be a 1-D array of ints; got {states!r}.")
-        if s.size and (s.min() < 0 or s.max() >= self.n_states):
-            bad = s[(s < 0) | (s >= self.n_states)][0]
-            raise InputError(f"states must lie in [0, {self.n_states - 1}]; got {bad}.")
-        if s.size > 1 and np.any(np.diff(np.sort(s)) == 0):
-            raise InputError("states of one batch must be distinct.")
-        return s.astype(np.int64, copy=False)
+        return check_state_batch(states, self.n_states)
 
     # --------------------------------------------------------------------- API
     def select(self, states, rng: np.random.Generator) -> np.ndarray:

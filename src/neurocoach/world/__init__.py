@@ -8,6 +8,7 @@ Seed 002's PrecisionBall (:mod:`neurocoach.world.precision_ball_env`):
 ``friction=`` and the other keyword arguments pass through ``gymnasium.make``), the
 per-stage ids ``neurocoach/PrecisionBallStage{1,2,3}-v0``, and the four-balls-a-side
 game ``neurocoach/PrecisionBallGame-v0`` (:mod:`neurocoach.world.precision_ball_game`).
+Seed 001's five-basket robot: ``neurocoach/Baskets-v0`` (truncated at 200 steps).
 The PrecisionBall envs truncate themselves at their time limit, so their specs carry
 no ``max_episode_steps``.
 """
@@ -21,6 +22,7 @@ __all__ = [
     "PRECISION_BALL_ID",
     "PRECISION_BALL_STAGE_IDS",
     "RING_THROW_ID",
+    "BASKETS_ID",
     "register_envs",
 ]
 
@@ -32,6 +34,8 @@ PRECISION_BALL_ID = "neurocoach/PrecisionBall-v0"
 PRECISION_BALL_STAGE_IDS = {s: f"neurocoach/PrecisionBallStage{s}-v0" for s in (1, 2, 3)}
 #: Gymnasium id of the four-balls-a-side PrecisionBall game.
 PRECISION_BALL_GAME_ID = "neurocoach/PrecisionBallGame-v0"
+#: Gymnasium id of seed 001's five-basket robot (:mod:`neurocoach.world.baskets`).
+BASKETS_ID = "neurocoach/Baskets-v0"
 _PRECISION_BALL_ENTRY = "neurocoach.world.precision_ball_env:PrecisionBallEnv"
 
 
@@ -53,6 +57,9 @@ def register_envs() -> None:
             id=PRECISION_BALL_GAME_ID,
             entry_point="neurocoach.world.precision_ball_game:PrecisionBallGameEnv",
         )
+    if BASKETS_ID not in gymnasium.registry:
+        gymnasium.register(id=BASKETS_ID, entry_point="neurocoach.world.baskets:BasketsEnv",
+                           max_episode_steps=200)
 
 
 register_envs()

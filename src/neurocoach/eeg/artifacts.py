@@ -21,11 +21,10 @@ from dataclasses import dataclass, field
 import mne
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.validation import check_is_fitted
 
 from neurocoach._validate import InputError, check_float, check_int
 from neurocoach.eeg.montages import SEED001_FRONTAL_EOG_PROXIES, channel_indices
-from neurocoach.eeg.preprocess import _check_same_channels, check_epochs
+from neurocoach.eeg.preprocess import check_epochs, fitted_epochs
 
 __all__ = ["OcularICA", "remove_ocular_raw", "RejectionReport", "reject_by_amplitude"]
 
@@ -111,9 +110,7 @@ class OcularICA(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Remove the ocular components; shape unchanged."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         if not self.ica_.exclude:
             return X
         return self.ica_.apply(self._epochs(X), verbose="error").get_data(copy=False)

@@ -25,7 +25,7 @@ from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
 
 from neurocoach._validate import InputError, check_float, check_int
-from neurocoach.eeg.preprocess import _check_same_channels, check_epochs
+from neurocoach.eeg.preprocess import check_epochs, fitted_epochs
 
 __all__ = ["TimeWindowSamples", "AnovaChannelSelector", "Flatten",
            "make_xdawn_tangent_space"]
@@ -98,9 +98,7 @@ class TimeWindowSamples(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return the window's samples, shape (n_epochs, n_features_out_)."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         if X.shape[2] != self.n_times_in_:
             raise InputError(f"X has {X.shape[2]} samples per epoch; fitted with "
                              f"{self.n_times_in_}.")
@@ -148,9 +146,7 @@ class AnovaChannelSelector(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return ``X[:, selected_]``."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         return X[:, self.selected_, :]
 
 

@@ -30,10 +30,9 @@ import mne
 import numpy as np
 import scipy.signal
 from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.validation import check_is_fitted
 
 from neurocoach._validate import InputError, check_float, check_int, check_option
-from neurocoach.eeg.preprocess import _check_same_channels, apply_sos, check_epochs
+from neurocoach.eeg.preprocess import apply_sos, check_epochs, fitted_epochs
 
 __all__ = [
     "SEED001_BAND_HZ",
@@ -123,9 +122,7 @@ class _SOSFilter(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Filter along time; shape unchanged, volts."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         if not self.causal and X.shape[2] <= _padlen(self.sos_):
             raise InputError(f"zero-phase filtering needs more than {_padlen(self.sos_)} "
                              f"samples per epoch; got {X.shape[2]}.")
@@ -254,9 +251,7 @@ class Resample(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return epochs at ``sfreq_out_hz``."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         if self.method == "decimate":
             return X[:, :, :: self.down_].copy()
         return scipy.signal.resample_poly(X, self.up_, self.down_, axis=-1)

@@ -18,10 +18,9 @@ from collections.abc import Sequence
 import mne
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.validation import check_is_fitted
 
 from neurocoach._validate import InputError
-from neurocoach.eeg.preprocess import _check_same_channels, check_epochs
+from neurocoach.eeg.preprocess import check_epochs, fitted_epochs
 
 __all__ = [
     "SEED001_CHANNELS",
@@ -130,9 +129,7 @@ class BipolarMontage(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return ``X[:, anodes] - X[:, cathodes]``."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         return X[:, self.anodes_, :] - X[:, self.cathodes_, :]
 
 

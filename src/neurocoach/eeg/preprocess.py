@@ -81,6 +81,19 @@ def _check_same_channels(est: BaseEstimator, X: np.ndarray) -> None:
         )
 
 
+def fitted_epochs(est: BaseEstimator, X: object) -> np.ndarray:
+    """The checks every fitted epochs transformer makes in ``transform``.
+
+    Raises ``NotFittedError`` if ``est`` is not fitted, :class:`InputError` if ``X`` is
+    not valid epochs or has another channel count than in ``fit``; returns ``X`` as an
+    array of shape (n_epochs, n_channels, n_times).
+    """
+    check_is_fitted(est)
+    X = check_epochs(X)
+    _check_same_channels(est, X)
+    return X
+
+
 # ---------------------------------------------------------------------------------------
 # bare functions
 # ---------------------------------------------------------------------------------------
@@ -209,9 +222,7 @@ class CommonAverageReference(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Re-reference; shape unchanged."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         return common_average_reference(X)
 
 
@@ -275,9 +286,7 @@ class ChebyshevBandpass(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Filter along time; shape unchanged, volts."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         if not self.causal:
             padlen = 3 * (2 * self.sos_.shape[0] + 1)
             if X.shape[2] <= padlen:
@@ -320,9 +329,7 @@ class PickChannels(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return ``X[:, indices]``, shape (n_epochs, len(indices), n_times)."""
-        check_is_fitted(self)
-        X = check_epochs(X)
-        _check_same_channels(self, X)
+        X = fitted_epochs(self, X)
         return X[:, self.indices_, :]
 
 

@@ -66,7 +66,9 @@ def simulate(
 
 @decode_app.command("benchmark")
 def benchmark(
-    paradigm: str = typer.Option(..., help="seed000 or seed001."),
+    paradigm: str = typer.Option(..., help="seed000, seed001, or errp (error vs correct "
+                                 "on any recording annotated 'correct'/'error': BNCI "
+                                 "013-2015, Kaggle NER 2015, yours)."),
     data: Optional[Path] = typer.Option(None, help="Directory of recordings (default: "
                                         "simulate one)."),
     size: str = typer.Option("small", help="small or paper (simulated data only)."),
@@ -74,10 +76,10 @@ def benchmark(
     seed: str = typer.Option("0", help="Random seed (non-negative integer)."),
 ) -> None:
     """Run a seed's decoding protocol; print the tables beside the seed's numbers."""
-    from neurocoach.experiments.decode_benchmark import SIZES, run_benchmark
+    from neurocoach.experiments.decode_benchmark import PARADIGMS, run_benchmark
     from neurocoach.experiments.run_dir import new_run_dir
 
-    check_option("--paradigm", paradigm, tuple(SIZES))
+    check_option("--paradigm", paradigm, PARADIGMS)
     check_option("--size", size, ("small", "paper"))
     rng_seed = _int("--seed", seed, 0, 2**31 - 1)
     if data is not None and not Path(data).is_dir():
@@ -112,7 +114,8 @@ def _table_lines(result: dict) -> list[str]:
             numbers = f"{r['accuracy']:6.2f}{r['balanced_accuracy']:6.2f}{auc:>6}"
         lines.append(f"{r.get('participant', ''):<14}{r['detector']:<9}{r['feature'][:33]:<34}"
                      f"{r['classifier'][:21]:<22}{r['cv'][:10]:<11}{numbers}  {seed}")
-    lines.append("Simulated accuracies say nothing about real data until real data is run "
-                 "(--data DIR).")
+    if "data" not in result["config"]:
+        lines.append("Simulated accuracies say nothing about real data until real data is "
+                     "run (--data DIR).")
     return lines
 

@@ -40,7 +40,7 @@ from neurocoach.experiments.decode_reported import (
     derived_accuracies,
 )
 
-__all__ = ["SIZES", "BENCHMARK_FILE", "run_benchmark"]
+__all__ = ["SIZES", "PARADIGMS", "BENCHMARK_FILE", "run_benchmark"]
 
 logger = logging.getLogger(__name__)
 
@@ -53,6 +53,9 @@ SIZES = {
 }
 """Dataset sizes: ``paper`` is the seeds' scale (seed 000: 18,000 trials; seed 001:
 two participants, 600 movements each, here split into two sessions)."""
+PARADIGMS: tuple[str, ...] = ("seed000", "seed001", "errp")
+"""``errp``: error vs correct on any recording with ``'correct'``/``'error'``
+annotations (the public ErrP datasets, yours): :mod:`neurocoach.experiments.decode_errp`."""
 _N_PERM = {"small": 10, "paper": 50}
 _SNRS = (0.5, 1.0, 2.0, 4.0)
 
@@ -513,6 +516,12 @@ def _seed001_figures(out: Path, recordings, confusion: dict) -> list[str]:
 
 
 def _dispatch(paradigm, recordings, size, rng, out, advance, rng_seed, snr_curve):
+    if paradigm == "errp":
+        from neurocoach.experiments.decode_errp import N_SPLITS, run_errp
+
+        return run_errp(recordings, size, rng, out, advance), {
+            "scheme": "stratified k-fold per subject", "n_splits": N_SPLITS,
+            "also": "leave-one-subject-out for xDAWN+TS+LR"}
     if paradigm == "seed000":
         return _run_seed000(recordings, size, rng, out, advance), {
             "scheme": "stratified k-fold", "n_splits": 5,
@@ -529,7 +538,7 @@ def run_benchmark(paradigm: str, out: Path, *, size: str = "small", data: Path |
 
     Parameters
     ----------
-    paradigm : {'seed000', 'seed001'}
+    paradigm : {'seed000', 'seed001', 'errp'}
     out : Path
         An existing empty directory (:func:`~neurocoach.experiments.run_dir.new_run_dir`).
     size : {'small', 'paper'}
@@ -551,17 +560,22 @@ def run_benchmark(paradigm: str, out: Path, *, size: str = "small", data: Path |
     from neurocoach.eeg.io.dataset import read_dataset, simulate_dataset
     from neurocoach.experiments.run_dir import versions, write_json_exclusive
 
-    check_option("--paradigm", paradigm, tuple(SIZES))
+    check_option("--paradigm", paradigm, PARADIGMS)
     check_option("--size", size, ("small", "paper"))
     rng_seed = check_int("--seed", rng_seed, min_value=0)
     advance = advance or (lambda k: None)
-    config = dict(SIZES[paradigm][size])
+    config = dict(SIZES[paradigm if paradigm != "errp" else "seed001"][size])
     if data is not None:
         found, recordings = read_dataset(data)
-        if found is not None and found != paradigm:
+        if found is not None and found != paradigm and paradigm != "errp":
             raise InputError(f"--data {data} holds a {found} dataset; run it with "
-                             f"--paradigm {found}.")
+                             f"--paradigm {found} (or --paradigm errp for error vs correct).")
         config = {"data": str(data)}
+    elif paradigm == "errp":
+        from neurocoach.experiments.decode_errp import simulated_errp_recordings
+
+        recordings = simulated_errp_recordings(size, rng_seed)
+        config = config | {"simulated": "seed001 observers, error vs correct"}
     else:
         recordings = simulate_dataset(paradigm, rng_seed=rng_seed, **config)
     rng = np.random.default_rng(rng_seed)

@@ -1,0 +1,128 @@
+"""``decode benchmark --paradigm errp``: error vs correct on the public datasets' layouts.
+
+Simulated seed-001 observers (high SNR, 12 electrodes, so that the test is fast) are
+written in the native layouts of BNCI 013-2015 (``SubjectNN_sK.mat``) and the Kaggle
+NER 2015 challenge (``Data_SNN_SessNN.csv`` + ``TrainLabels.csv``, 200 Hz), read back
+by ``read_dataset`` and decoded with 10-fold CV: the decoders must find the simulated
+ErrP (balanced accuracy well above 0.5), and a label-permutation test must not.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import mne
+import numpy as np
+import pytest
+import scipy.io
+
+from neurocoach._validate import InputError
+from neurocoach.eeg.io import simulate_dataset
+from neurocoach.experiments.decode_benchmark import run_benchmark
+
+CHANNELS = ["Fp1", "Fp2", "F7", "F8", "Fz", "FCz", "C3", "Cz", "C4", "CPz", "Pz", "Oz"]
+
+
+@pytest.fixture(scope="module")
+def observer():
+    """One simulated observer, 3 runs of 50 movements (about 30 correct, 120 errors)."""
+    recs = simulate_dataset("seed001", 1, 3, n_sessions=1, runs_per_session=3, snr=8.0)
+    raw = recs[0].raw.copy().pick(CHANNELS)
+    return raw
+
+
+def _bnci_struct(raw: mne.io.BaseRaw) -> dict:
+    fs = raw.info["sfreq"]
+    pos, typ = [], []
+    for onset, desc in zip(raw.annotations.onset, raw.annotations.description, strict=True):
+        if desc == "countdown":
+            continue
+        pos.append(int(round((onset - raw.first_time) * fs)) + 1)
+        typ.append(5 if desc == "correct" else 6)
+    return {"eeg": raw.get_data().T * 1e6,
+            "header": {"SampleRate": fs,
+                       "Label": np.array(list(raw.ch_names) + ["Status"], dtype=object),
+                       "EVENT": {"POS": np.array(pos), "TYP": np.array(typ)}}}
+
+
+def _row(result: dict, classifier: str, feature_start: str) -> dict:
+    return next(r for r in result["tables"]["classifiers"]
+                if r["classifier"] == classifier and r["feature"].startswith(feature_start)
+                and r["participant"] != "all")
+
+
+def test_bnci_layout_through_the_errp_benchmark(tmp_path, observer):
+    data = tmp_path / "bnci"
+    data.mkdir()
+    runs = np.empty(1, dtype=object)
+    runs[0] = _bnci_struct(observer)
+    scipy.io.savemat(data / "Subject01_s1.mat", {"run": runs})
+    out = tmp_path / "out"
+    out.mkdir()
+    result = run_benchmark("errp", out, data=data, rng_seed=0)
+    assert result["paradigm"] == "errp" and result["n_subjects"] == 1
+    assert result["class_counts"]["error"] > result["class_counts"]["correct"] >= 10
+    assert result["cv"]["n_splits"] == 10
+    lda = _row(result, "lda_shrinkage", "EEG 0.15")
+    assert lda["balanced_accuracy"] > 0.65, lda
+    ica = _row(result, "lda_shrinkage", "ocular ICA in folds")
+    assert ica["accuracy"] is not None and ica["source"] == "ours, ICA in folds"
+    assert result["ica_proxies"] == ["Fp1", "Fp2", "F7", "F8"]
+    perm = result["tables"]["permutation_errp_lda"]
+    assert perm["p_value"] < 0.2
+    on_disk = json.loads((out / "benchmark.json").read_text())
+    assert on_disk["tables"]["classifiers"] == json.loads(json.dumps(result["tables"]["classifiers"]))
+    assert (out / "errp_classifiers.csv").exists() and (out / "errp_grand_average.png").exists()
+
+
+def test_kaggle_layout_resampled_and_with_eog(tmp_path, observer):
+    raw = observer.copy().resample(200.0, verbose="error")  # the challenge's rate
+    data = tmp_path / "kaggle"
+    data.mkdir()
+    x = raw.get_data() * 1e6
+    fb = np.zeros(raw.n_times)
+    ids = []
+    for k, (onset, desc) in enumerate((o, d) for o, d in zip(
+            raw.annotations.onset, raw.annotations.description, strict=True)
+            if d != "countdown"):
+        fb[int(round((onset - raw.first_time) * 200.0))] = 1
+        ids.append(f"S01_Sess01_FB{k + 1:03d},{1 if desc == 'correct' else 0}")
+    eog = x[raw.ch_names.index("Fp1")] - x[raw.ch_names.index("Fp2")]
+    table = np.column_stack([np.arange(raw.n_times) / 200.0, x.T, eog, fb])
+    header = ["Time"] + raw.ch_names + ["EOG", "FeedBackEvent"]
+    np.savetxt(data / "Data_S01_Sess01.csv", table, delimiter=",", header=",".join(header),
+               comments="", fmt="%.5f")
+    (data / "TrainLabels.csv").write_text("IdFeedBack,Prediction\n" + "\n".join(ids) + "\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    result = run_benchmark("errp", out, data=data, rng_seed=0)
+    assert result["ica_proxies"] == ["EOG"]  # a real EOG channel beats frontal proxies
+    assert "EOG" in result["channels"]
+    lda = _row(result, "lda_shrinkage", "EEG 0.15")
+    assert lda["balanced_accuracy"] > 0.65, lda
+
+
+def test_errp_refuses_recordings_without_outcome_labels(tmp_path, observer):
+    raw = observer.copy()
+    raw.set_annotations(mne.Annotations([1.0, 2.0], [0, 0], ["stim", "stim"]))
+    data = tmp_path / "plain"
+    data.mkdir()
+    raw.save(data / "sub-01_ses-01_raw.fif", verbose="error")
+    out = tmp_path / "out"
+    out.mkdir()
+    with pytest.raises(InputError, match="no 'correct' or 'error' annotation"):
+        run_benchmark("errp", out, data=data)
+    assert list(out.iterdir()) == []  # nothing written
+
+
+def test_errp_refuses_too_few_epochs_per_class(tmp_path, observer):
+    raw = observer.copy().crop(tmax=30.0)
+    data = tmp_path / "short"
+    data.mkdir()
+    raw.save(data / "sub-01_ses-01_raw.fif", verbose="error")
+    out = tmp_path / "out"
+    out.mkdir()
+    with pytest.raises(InputError, match="10-fold CV needs at least 10 of each class"):
+        run_benchmark("errp", out, data=data)
+    assert list(out.iterdir()) == []

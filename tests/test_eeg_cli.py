@@ -65,6 +65,8 @@ def test_seed001_benchmark_tables_on_a_small_dataset(tmp_path, monkeypatch):
         assert np.shape(mat) == (5, 5)
     rows = result["tables"]["classifiers"]
     assert {r["detector"] for r in rows} == {"errp5", "errp"}
+    anova = [r for r in rows if r["feature"].startswith("ANOVA-chosen")]
+    assert len(anova) == 4 and all(r["accuracy"] is not None for r in anova)
     for r in rows:
         if r["detector"] == "errp5":
             assert r["auc"] is None and r["sensitivity"] is None

@@ -34,6 +34,7 @@ from neurocoach.eeg.evaluation import cross_validate, permutation_test, wilson_i
 from neurocoach.eeg.features import AAR
 from neurocoach.eeg.filters import Bandpass, Notch, Resample
 from neurocoach.eeg.persistence import load_detector, save_detector
+from neurocoach.eeg.channel_selection import AnovaChannelSelector
 from neurocoach.eeg.sklearn_adapter import Epochs2D
 from neurocoach.experiments.decode_reported import SEED001_CONFUSION, derived_accuracies
 
@@ -69,7 +70,8 @@ def _expected(est):
      Epochs2D(Bandpass(1.0, 10.0, 100.0)), Epochs2D(Notch(50.0, 200.0)),
      Epochs2D(Resample(2.0, 1.0, "poly")), Epochs2D(Resample(2.0, 1.0)),
      Epochs2D(AAR(order=1)), Epochs2D(Flatten()),
-     Epochs2D(TimeWindowSamples(1.0, 0.0, 0.0, 1.0, 1.0))],
+     Epochs2D(TimeWindowSamples(1.0, 0.0, 0.0, 1.0, 1.0)),
+     Epochs2D(AnovaChannelSelector(n_channels=1))],
     expected_failed_checks=_expected)
 def test_sklearn_estimator_checks(estimator, check):
     check(estimator)
@@ -77,10 +79,11 @@ def test_sklearn_estimator_checks(estimator, check):
 
 
 def test_the_estimator_checks_ran():
-    # each of the 9 estimators was put through at least 35 checks
+    # each of the 10 estimators was put through at least 35 checks
     names = {n: RAN.count(n) for n in set(RAN)}
     assert set(names) == {"FunctionalTree", "CascadeForwardNet", "Bandpass", "Notch",
-                          "Resample", "AAR", "Flatten", "TimeWindowSamples"}
+                          "Resample", "AAR", "Flatten", "TimeWindowSamples",
+                          "AnovaChannelSelector"}
     assert min(names.values()) >= 35 and names["Resample"] >= 80
 
 

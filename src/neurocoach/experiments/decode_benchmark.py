@@ -18,7 +18,8 @@ accuracy against the simulator's SNR.
 
 Leakage: steps that learn nothing from data (CAR, fixed filters, bipolar
 derivations, windows, wavelet and AAR features) are computed once before the folds;
-everything that learns (scalers, xDAWN, classifiers) sits inside the pipeline that
+everything that learns (scalers, xDAWN, seed 001's ANOVA channel choice, ocular ICA in
+the ``errp`` paradigm, classifiers) sits inside the pipeline that
 :func:`neurocoach.eeg.evaluation.cross_validate` refits on every training fold.
 """
 
@@ -310,10 +311,24 @@ def _seed001_epochs(recordings):
     return X, bip.transform(X), np.concatenate(ys), np.asarray(subj), chans, t0, sfreq
 
 
+def _candidate_bipolar(X: np.ndarray, chans: list[str]) -> np.ndarray | None:
+    """The 33 candidate derivations the ANOVA chooses from, or None when an electrode
+    of theirs is missing (that row is then left out, and logged)."""
+    from neurocoach.eeg.channel_selection import SEED001_CANDIDATE_PAIRS
+    from neurocoach.eeg.montages import BipolarMontage
+
+    missing = sorted({c for pair in SEED001_CANDIDATE_PAIRS for c in pair} - set(chans))
+    if missing:
+        logger.warning("ANOVA channel choice left out: electrodes %s missing", missing)
+        return None
+    return BipolarMontage(chans, SEED001_CANDIDATE_PAIRS).fit(X).transform(X)
+
+
 def _run_seed001(recordings, size: str, rng: np.random.Generator, out: Path,
                  advance: Callable[[int], None], rng_seed: int, snr_curve: bool) -> dict:
     from sklearn.pipeline import Pipeline
 
+    from neurocoach.eeg.channel_selection import AnovaChannelSelector
     from neurocoach.eeg.decoders import make_classifier, make_xdawn_ts_lr
     from neurocoach.eeg.erp_features import TimeWindowSamples
     from neurocoach.eeg.evaluation import cross_validate, permutation_test
@@ -322,6 +337,7 @@ def _run_seed001(recordings, size: str, rng: np.random.Generator, out: Path,
     from neurocoach.eeg.simulate_seed001 import SEED001_CLASS_NAMES
 
     X_all, X_bip, y, subj, chans, t0, fs = _seed001_epochs(recordings)
+    X_cand = _candidate_bipolar(X_all, chans)
     t_start = time.perf_counter()
     tws = TimeWindowSamples(fs, t0).fit(X_bip)
     F = tws.transform(X_bip)
@@ -346,6 +362,13 @@ def _run_seed001(recordings, size: str, rng: np.random.Generator, out: Path,
                                + make_xdawn_ts_lr(2).steps), X_bip[m]),
                      ("frontal Fp1/Fp2/F7/F8 (eye-movement control)", "lda_shrinkage",
                       make_classifier("lda_shrinkage"), F_front[m])]
+            if X_cand is not None:  # the seed's ANOVA channel choice, refitted per fold
+                cands.append(("ANOVA-chosen 15 of 33 bipolar (in folds) 0.15-0.7 s @64 Hz",
+                              "lda_shrinkage",
+                              Pipeline([("anova", AnovaChannelSelector(15, start, stop)),
+                                        ("window", TimeWindowSamples(fs, t0))]
+                                       + make_classifier("lda_shrinkage").steps),
+                              X_cand[m]))
             for feature, clf, est, Z in cands:
                 row = _cv_row(task, feature, clf, est, Z, yy, rng, n_splits=10,
                               participant=label,

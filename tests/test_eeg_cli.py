@@ -116,6 +116,8 @@ def test_decode_benchmark_seed000_on_a_written_dataset(tmp_path, monkeypatch):
         assert 0.0 <= r["accuracy"] <= 1.0 and r["ci95"][0] <= r["ci95"][1]
     assert sum(r["accuracy"] is not None for r in rows) >= 20
     assert len(result["tables"]["svm_grid"]) == 2 * 2 * 2
+    nested = [r for r in rows if r["classifier"] == "svm (Table III grid, nested CV)"]
+    assert len(nested) == 4  # erd/errp x wavelet/AAR
     assert len(result["tables"]["permutation_errp_ours"]["permutation_scores"]) == 2
     assert result["seed_reported"]["table_ii"]["svm"]["errp"]["aar"] == pytest.approx(0.9678)
     for name in ("table_ii_classifiers.csv", "table_iii_svm_grid.csv",

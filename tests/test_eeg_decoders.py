@@ -244,3 +244,24 @@ def test_persistence_round_trip_and_refusals(tmp_path):
     skops.io.dump({"header": "{}", "model": datetime.timedelta(days=1)}, evil)
     with pytest.raises(InputError, match="refusing to load"):
         load_detector(evil)
+
+
+def test_nested_svm_grid_is_not_optimistic_on_noise():
+    # the best of 24 grid cells, each cross-validated, overstates what an SVM tuned on
+    # the training folds reaches on the test folds; nested CV does not
+    from neurocoach.eeg.decoders import SVM_GRID, make_svm_grid_search, svm_from_grid
+    from neurocoach.eeg.evaluation import cross_validate
+
+    rng = np.random.default_rng(4)
+    X, y = rng.normal(size=(90, 5)), np.arange(90) % 2
+    search = make_svm_grid_search().fit(X, y)
+    assert len(search.cv_results_["params"]) == 24
+    best_cell = max(
+        cross_validate(svm_from_grid(k, C, v), X, y, n_splits=5, bootstrap=False,
+                       rng=np.random.default_rng(0)).accuracy
+        for k, axes in SVM_GRID.items() for C in axes["C"]
+        for v in axes["sigma" if k == "rbf" else "degree"])
+    nested = cross_validate(make_svm_grid_search(), X, y, n_splits=5, bootstrap=False,
+                            rng=np.random.default_rng(0)).accuracy
+    assert best_cell > nested + 0.05
+    assert 0.3 < nested < 0.65

@@ -69,6 +69,7 @@ __all__ = [
     "CascadeForwardNet",
     "make_classifier",
     "make_xdawn_ts_lr",
+    "make_svm_grid_search",
     "svm_from_grid",
 ]
 
@@ -343,6 +344,26 @@ def svm_from_grid(kernel: str, C: float, param: float) -> Pipeline:
     if kernel == "rbf":
         return make_classifier("svm_rbf", C=C, sigma=param)
     return make_classifier("svm_poly", C=C, degree=int(param))
+
+
+def make_svm_grid_search(inner_splits: int = 3, random_state: int = 0):
+    """An SVM whose Table III cell is chosen by an inner CV on the training data.
+
+    Cross-validating this estimator is *nested* CV: every outer training fold runs
+    its own :class:`~sklearn.model_selection.GridSearchCV` (stratified
+    ``inner_splits``-fold, accuracy) over all 24 cells of :data:`SVM_GRID` and refits
+    the winner, so the outer test fold never takes part in the choice. Reporting the
+    best cell of the plain grid instead is optimistic by the maximum over 24 noisy
+    estimates.
+    """
+    from sklearn.model_selection import GridSearchCV, StratifiedKFold
+
+    cells = [svm_from_grid(kernel, C, v) for kernel, axes in SVM_GRID.items()
+             for C in axes["C"] for v in axes["sigma" if kernel == "rbf" else "degree"]]
+    return GridSearchCV(Pipeline([("svm", cells[0])]), {"svm": cells},
+                        cv=StratifiedKFold(inner_splits, shuffle=True,
+                                           random_state=random_state),
+                        scoring="accuracy", n_jobs=1)
 
 
 def make_xdawn_ts_lr(nfilter: int = 4, C: float = 1.0) -> Pipeline:

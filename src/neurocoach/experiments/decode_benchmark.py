@@ -153,8 +153,13 @@ def _run_seed000(recordings, size: str, rng: np.random.Generator, out: Path,
     from sklearn.pipeline import Pipeline
 
     from neurocoach.eeg import detectors as det
-    from neurocoach.eeg.decoders import SVM_GRID, make_classifier, make_xdawn_ts_lr, \
-        svm_from_grid
+    from neurocoach.eeg.decoders import (
+        SVM_GRID,
+        make_classifier,
+        make_svm_grid_search,
+        make_xdawn_ts_lr,
+        svm_from_grid,
+    )
     from neurocoach.eeg.evaluation import cross_validate, permutation_test
     from neurocoach.eeg.features import AARFeatures, WaveletEnergy
     from neurocoach.eeg.filters import Bandpass
@@ -196,6 +201,10 @@ def _run_seed000(recordings, size: str, rng: np.random.Generator, out: Path,
                                  "C": C, pname: v, "accuracy": res.accuracy,
                                  "balanced_accuracy": res.balanced_accuracy})
                     advance(1)
+        rows.append(_cv_row(detector, feature, "svm (Table III grid, nested CV)",
+                            make_svm_grid_search(random_state=int(rng.integers(2**31))),
+                            F, y, rng, n_splits=5, source="seed000 grid, nested CV"))
+        advance(1)
     # ours
     ours = [("erd", "db4 log energy D3-D4", "svm_rbf", det.make_erd_detector(**det.ERD_VARIANT),
              X_erd, y_erd, g_erd),

@@ -30,12 +30,15 @@ def _add_subcommands() -> None:
     from neurocoach.cli_eeg import data_app, decode_app
     from neurocoach.cli_experiment import experiment_app
     from neurocoach.cli_learn import learn_app
+    from neurocoach.cli_robot import robot_app
 
     app.add_typer(data_app, name="data", help="Simulate, write and read EEG datasets.")
     app.add_typer(decode_app, name="decode", help="Benchmark the seeds' EEG decoders.")
     app.add_typer(learn_app, name="learn",
                   help="Compare learners on noisy brain rewards (seed 000's science).")
     app.add_typer(experiment_app, name="experiment", help="The seeds' studies.")
+    app.add_typer(robot_app, name="robot",
+                  help="The Jaco arm in MuJoCo: seed 000's robot test (Table V, Fig. 7).")
 
 
 @app.callback()

@@ -70,6 +70,9 @@ TEACHING_MODES = ("expert", "automaton")
 KIND = "seed000"
 
 _PANEL, _CALIBRATION, _TEACHING, _TEST, _COACHING = range(5)
+ROBOT_TEST_PHASE: int = _TEST
+"""The stream key of the robot test's boxes, for studies that must throw at the same
+boxes (:mod:`neurocoach.experiments.robot_evaluate`)."""
 
 
 @dataclass(frozen=True)

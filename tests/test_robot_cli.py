@@ -1,0 +1,115 @@
+"""``robot.json`` end to end on a tiny teaching run, and ``robot evaluate``'s refusals."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from neurocoach._validate import InputError
+from neurocoach.cli_robot import robot_app
+from neurocoach.experiments import robot_evaluate as re_
+from neurocoach.experiments.seed000_reported import SEED_REPORTED
+
+# the closed loop's robot-test row (neurocoach.experiments.seed000_summary.summarise)
+CLOSED_LOOP_ROW = {"state", "distance_ft", "tilt_deg", "pan_deg", "action", "success_rate",
+                   "within_6in", "within_8in", "within_10in", "expert_success_rate"}
+
+
+def tiny_config(**overrides):
+    values = dict(n_experts=1, throws_per_session=3, n_calibration_trials=40,
+                  states=(0, 20, 35), throws_per_state=4, n_fk_configs=50)
+    return re_.RobotEvaluateConfig.preset("small", **{**values, **overrides})
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("robot") / "run"
+    return out, re_.run(out, tiny_config(), rng_seed=7)
+
+
+def test_robot_json_has_the_closed_loops_fields_and_the_agreement_figures(tiny_run):
+    out, results = tiny_run
+    on_disk = json.loads((out / re_.RESULTS_FILENAME).read_text())
+    assert [r["state"] for r in on_disk["by_state"]] == [0, 20, 35]
+    for row in on_disk["by_state"]:
+        assert CLOSED_LOOP_ROW <= set(row)
+        assert row["n_throws"] == 4
+        for key in ("success_rate", "within_6in", "within_8in", "within_10in"):
+            assert 0.0 <= row[key] <= 1.0
+        assert row["within_6in"] <= row["within_8in"] <= row["within_10in"]
+    robot = on_disk["robot"]
+    assert robot["n_throws"] == 12
+    rates = [r["success_rate"] for r in on_disk["by_state"]]
+    assert robot["success_rate"] == pytest.approx(np.mean(rates))
+    assert on_disk["fk_agreement"]["n_configs"] == 50
+    assert on_disk["fk_agreement"]["max_error_m"] < 0.01
+    assert on_disk["fk_agreement"]["mean_error_m"] <= on_disk["fk_agreement"]["max_error_m"]
+    physics = on_disk["physics_agreement"]
+    if physics["n_throws_compared"]:
+        assert physics["max_landing_difference_m"] < 0.01
+    assert on_disk["rng_seed"] == 7
+    assert on_disk["config"]["throws_per_state"] == 4
+    assert on_disk["seed_reported"]["robot"] == json.loads(json.dumps(SEED_REPORTED["robot"]))
+    assert "mujoco" in on_disk["versions"]
+    assert (out / "run.sqlite").exists()
+
+
+def test_the_robot_throws_the_closed_loops_plan(tiny_run):
+    """Same seed and teaching settings: the same SAPM plan as seed 000's loop."""
+    from neurocoach.experiments import seed000 as s0
+    from neurocoach.robot.throw_library import plan_actions
+    from neurocoach.store import run_store
+
+    out, results = tiny_run
+    cfg = tiny_config().teaching_config()
+    panel = s0.make_panel(cfg, 7)
+    calibration = s0.calibrate(cfg, panel, 7)
+    other = out.parent / "closed-loop"
+    other.mkdir()
+    store = run_store.create(other)
+    with store:
+        run_id = store.add_run("seed000", cfg.to_dict(), 7)
+        sapm, _, _ = s0.teach(cfg, panel, calibration, store, run_id, 7, lambda k: None)
+    plan = plan_actions(sapm, by=cfg.planning)
+    assert [r["action"] for r in results["by_state"]] == [int(plan[s]) for s in (0, 20, 35)]
+
+
+def test_an_existing_run_directory_is_refused(tiny_run):
+    out, _ = tiny_run
+    with pytest.raises(InputError, match="already holds files"):
+        re_.run(out, tiny_config(), rng_seed=7)
+
+
+def test_config_refuses_bad_values():
+    with pytest.raises(InputError, match="size"):
+        re_.RobotEvaluateConfig.preset("huge")
+    with pytest.raises(InputError, match="states"):
+        tiny_config(states=(0, 36))
+    with pytest.raises(InputError, match="states"):
+        tiny_config(states=(3, 3))
+    with pytest.raises(InputError, match="throws_per_state"):
+        tiny_config(throws_per_state=0)
+    with pytest.raises(InputError, match="planning"):
+        tiny_config(planning="vibes")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["evaluate", "--size", "huge"], "--size"),
+    (["evaluate", "--seed", "-1"], "--seed"),
+    (["evaluate", "--seed", "x"], "--seed"),
+])
+def test_command_checks_input_before_creating_anything(tmp_path, args, message):
+    out = tmp_path / "never"
+    result = CliRunner().invoke(robot_app, args + ["--out", str(out)])
+    assert isinstance(result.exception, InputError)
+    assert message in str(result.exception)
+    assert not out.exists()
+
+
+def test_command_refuses_a_directory_that_holds_files(tmp_path):
+    (tmp_path / "old.json").write_text("{}")
+    result = CliRunner().invoke(robot_app, ["evaluate", "--out", str(tmp_path)])
+    assert isinstance(result.exception, InputError)
+    assert "already holds files" in str(result.exception)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old.json"]

@@ -18,7 +18,8 @@ CLOSED_LOOP_ROW = {"state", "distance_ft", "tilt_deg", "pan_deg", "action", "suc
 
 def tiny_config(**overrides):
     values = dict(n_experts=1, throws_per_session=3, n_calibration_trials=40,
-                  states=(0, 20, 35), throws_per_state=4, n_fk_configs=50)
+                  states=(0, 20, 35), throws_per_state=4, n_fk_configs=50, n_trainees=1,
+                  coaching_throws_per_session=2)
     return re_.RobotEvaluateConfig.preset("small", **{**values, **overrides})
 
 
@@ -53,6 +54,36 @@ def test_robot_json_has_the_closed_loops_fields_and_the_agreement_figures(tiny_r
     assert on_disk["seed_reported"]["robot"] == json.loads(json.dumps(SEED_REPORTED["robot"]))
     assert "mujoco" in on_disk["versions"]
     assert (out / "run.sqlite").exists()
+
+
+def test_children_are_coached_by_the_jaco_and_by_a_human(tiny_run):
+    """Table VI: one child, 36 states, 2 throws per session in each condition; the
+    human-coached column is the closed loop's (same children, boxes and streams)."""
+    from neurocoach.experiments import seed000 as s0
+    from neurocoach.experiments.seed000_summary import coaching_summary
+    from neurocoach.store import run_store
+
+    out, results = tiny_run
+    coaching = results["coaching"]
+    assert set(coaching["by_distance"]) == {"4", "5", "6", "7"}
+    for row in coaching["by_distance"].values():
+        assert row["n_robot_throws"] == row["n_human_throws"] == 2
+    for key in ("robot_coached_success", "human_coached_success",
+                "robot_coached_within_6in", "human_coached_within_6in"):
+        assert 0.0 <= coaching[key] <= 1.0
+    assert results["seed_reported"]["coaching"]["by_distance"]["4"]["robot_within_6in"] == 0.92
+    cfg = tiny_config().teaching_config()
+    panel = s0.make_panel(cfg, 7)
+    other = out.parent / "closed-loop-coaching"
+    other.mkdir()
+    store = run_store.create(other)
+    with store:
+        run_id = store.add_run("seed000", cfg.to_dict(), 7)
+        plan = np.full(36, -1)  # no robot plan: only the human column is compared
+        s0.coach(cfg, panel, plan, None, store, run_id, 7, lambda k: None)
+        human = coaching_summary(store, run_id)
+    assert human["human_coached_within_6in"] == coaching["human_coached_within_6in"]
+    assert human["human_coached_success"] == coaching["human_coached_success"]
 
 
 def test_the_robot_throws_the_closed_loops_plan(tiny_run):

@@ -94,4 +94,10 @@ def evaluate(
         f"mean {fk['mean_error_m']:.2e} m. Flight vs ballistic solver over "
         f"{phys['n_throws_compared']} throws: max {phys['max_landing_difference_m']:.2e} m, "
         f"mean {phys['mean_landing_difference_m']:.2e} m.")
+    coaching, seed_c = results["coaching"], results["seed_reported"]["coaching"]["by_distance"]
+    cells = ", ".join(
+        f"{ft} ft {row['robot_within_6in']:.2f}/{row['human_within_6in']:.2f} "
+        f"(seed {seed_c[ft]['robot_within_6in']:.2f}/{seed_c[ft]['human_within_6in']:.2f})"
+        for ft, row in coaching["by_distance"].items())
+    console.print(f"Table VI, children within 6 in, Jaco-coached/human-coached: {cells}.")
     console.print(f"Run directory: {directory} ({re_.RESULTS_FILENAME}), {elapsed:.1f} s")

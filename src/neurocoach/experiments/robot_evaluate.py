@@ -19,7 +19,10 @@ What runs
    and :data:`ROBOT_EXECUTION_NOISE_FRACTION`, applied to the Jaco's six joints), and
    MuJoCo decides each outcome (:class:`neurocoach.robot.jaco_scene.JacoThrowScene`).
    Each throw is committed to the store.
-4. **Agreement figures**: DH forward kinematics against MuJoCo's grip-point site over
+4. **Coaching** (Table VI): the closed loop's children imitate the Jaco's MuJoCo
+   throws (through the release they see) or a human trainer's throws
+   (:mod:`neurocoach.experiments.robot_coaching`), in ``coaching`` of ``robot.json``.
+5. **Agreement figures**: DH forward kinematics against MuJoCo's grip-point site over
    ``n_fk_configs`` random postures within limits; MuJoCo's flight against the
    ring-throw world's ballistic solver on the same release states (the throws whose
    ball touched nothing before descending through the ring height).
@@ -87,6 +90,9 @@ class RobotEvaluateConfig:
         on each joint velocity (fraction).
     windup_s : float
         Seconds of swing simulated with the ball in the hand before release.
+    n_trainees, coaching_throws_per_session : int
+        Children coached (each by the Jaco and by a human trainer, in every state) and
+        throws per coaching session (the closed loop's settings).
     """
 
     size: str = "small"
@@ -103,6 +109,8 @@ class RobotEvaluateConfig:
     execution_noise_rad: float = ROBOT_EXECUTION_NOISE_RAD
     execution_noise_fraction: float = ROBOT_EXECUTION_NOISE_FRACTION
     windup_s: float = 0.02
+    n_trainees: int = 4
+    coaching_throws_per_session: int = 10
 
     def __post_init__(self) -> None:
         check_option("size", self.size, SIZES)
@@ -135,7 +143,8 @@ class RobotEvaluateConfig:
             self.size, n_experts=self.n_experts, throws_per_session=self.throws_per_session,
             n_calibration_trials=self.n_calibration_trials, bins_per_dim=self.bins_per_dim,
             rule=self.rule, planning=self.planning, detectors=self.detectors,
-            robot_throws_per_state=self.throws_per_state)
+            robot_throws_per_state=self.throws_per_state, n_trainees=self.n_trainees,
+            coaching_throws_per_session=self.coaching_throws_per_session)
 
     def to_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
@@ -145,9 +154,11 @@ class RobotEvaluateConfig:
 
 PRESETS: dict[str, dict[str, Any]] = {
     "small": dict(n_experts=4, throws_per_session=20, n_calibration_trials=400,
-                  throws_per_state=20, n_fk_configs=1000),
+                  throws_per_state=20, n_fk_configs=1000, n_trainees=4,
+                  coaching_throws_per_session=10),
     "paper": dict(n_experts=10, throws_per_session=50, n_calibration_trials=18000,
-                  throws_per_state=50, n_fk_configs=10000),
+                  throws_per_state=50, n_fk_configs=10000, n_trainees=20,
+                  coaching_throws_per_session=50),
 }
 
 
@@ -210,7 +221,9 @@ def run(
     """
     from neurocoach.experiments import run_dir as rd
     from neurocoach.experiments import seed000 as s0
+    from neurocoach.experiments.robot_coaching import coach_with_jaco
     from neurocoach.experiments.seed000_reported import SEED_REPORTED
+    from neurocoach.experiments.seed000_summary import coaching_summary
     from neurocoach.robot import jaco_scene as js
     from neurocoach.robot.throw_library import plan_actions
     from neurocoach.store import run_store
@@ -222,7 +235,8 @@ def run(
     run_dir = rd.new_run_dir(Path(run_dir), KIND)
     if on_total:
         on_total(N_STATES * teach_cfg.n_experts * teach_cfg.throws_per_session
-                 + len(config.states) * config.throws_per_state)
+                 + len(config.states) * config.throws_per_state
+                 + 2 * N_STATES * teach_cfg.n_trainees * teach_cfg.coaching_throws_per_session)
     store = run_store.create(run_dir)
     with store:
         run_id = store.add_run(KIND, config.to_dict(), rng_seed)
@@ -310,6 +324,11 @@ def run(
             all_success.extend(success.tolist())
             all_miss.extend(miss.tolist())
 
+        logger.info("robot evaluate: coaching %d children (Jaco vs human)",
+                    teach_cfg.n_trainees)
+        coach_with_jaco(teach_cfg, panel, plan, library, scene, store, run_id, rng_seed,
+                        lambda q, qdot, k, rng: _noisy(q, qdot, k, config, rng), advance)
+        coaching = coaching_summary(store, run_id)
         all_miss_a = np.array(all_miss, dtype=float)
         robot = {"success_rate": float(np.mean(all_success)), "n_throws": len(all_success),
                  "n_states": len(config.states),
@@ -334,6 +353,7 @@ def run(
             "experiment": KIND,
             "by_state": rows,
             "robot": robot,
+            "coaching": coaching,
             "fk_agreement": fk,
             "physics_agreement": physics,
             "throughput": {"mujoco_throws": n_thrown, "seconds": throw_seconds,
@@ -357,6 +377,7 @@ def run(
             "versions": rd.versions(),
             "seed_reported": {"source": SEED_REPORTED["source"],
                               "robot": SEED_REPORTED["robot"],
+                              "coaching": SEED_REPORTED["coaching"],
                               "note": "Table V per state (robot, human trainer) and the "
                                       "text's 78 % in the box, 81 % within 6 in; Fig. 7 "
                                       "is a plot of Table V with no further numbers"},

@@ -71,8 +71,9 @@ KIND = "seed000"
 
 _PANEL, _CALIBRATION, _TEACHING, _TEST, _COACHING = range(5)
 ROBOT_TEST_PHASE: int = _TEST
-"""The stream key of the robot test's boxes, for studies that must throw at the same
-boxes (:mod:`neurocoach.experiments.robot_evaluate`)."""
+COACHING_PHASE: int = _COACHING
+"""Stream keys of the robot test's boxes and of the coaching sessions, for studies that
+must use the same boxes and children (:mod:`neurocoach.experiments.robot_evaluate`)."""
 
 
 @dataclass(frozen=True)

@@ -75,11 +75,12 @@ def summarise(store: RunStore, run_id: int, detector_metrics: dict[str, Any],
             "n_actions": int(n_actions),
         },
         "robot": robot,
-        "coaching": _coaching(store, run_id),
+        "coaching": coaching_summary(store, run_id),
     }
 
 
-def _coaching(store: RunStore, run_id: int) -> dict[str, Any]:
+def coaching_summary(store: RunStore, run_id: int) -> dict[str, Any]:
+    """Table VI from the run's ``coaching-robot`` and ``coaching-human`` sessions."""
     out: dict[str, Any] = {}
     per_distance: dict[str, dict[str, Any]] = {}
     all_bins: dict[str, dict[str, Any]] = {}

@@ -66,6 +66,9 @@ def write_json_exclusive(path: Path, data: dict[str, Any]) -> None:
         raise InputError(f"{path} already exists; it is never overwritten.")
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are for all to read
         with os.fdopen(fd, "w") as handle:
             json.dump(_finite(data), handle, indent=2, sort_keys=True, allow_nan=False)
             handle.write("\n")

@@ -118,7 +118,7 @@ def test_bad_input_is_refused():
 
 
 def test_seed001_json_has_what_the_issue_asks_for(tmp_path):
-    config = s1.Seed001Config(runs=60)
+    config = s1.Seed001Config(runs=60, selection_worlds=40, simulate=False)
     results = s1.run(tmp_path, config, rng_seed=4)
     on_disk = json.loads((tmp_path / s1.RESULTS_FILENAME).read_text())
     for key in ("replay", "simulation", "rng_seed", "config", "versions", "seed_reported"):
@@ -130,11 +130,15 @@ def test_seed001_json_has_what_the_issue_asks_for(tmp_path):
         part = on_disk["replay"]["participants"][p]
         assert part["chosen_basket"] == s1.SEED001_CHOSEN_BASKET[p]
         assert set(part["learners"]) == set(s1.LEARNERS)
+        assert part["new_learner"] in s1.ADAPTIVE_LEARNERS
+        assert part["new_learner"] == part["selection"]["chosen"] == part["goal"]["learner"]
         for r in part["learners"].values():
             assert {"success_share", "median_steps", "runs", "budget"} <= set(r)
             assert r["runs"] == 60 and r["budget"] == 200
             lo, hi = r["success_ci95"]
             assert lo <= r["success_share"] <= hi
+            lo, hi = r["median_steps_ci95"]
+            assert lo <= r["median_steps"] <= hi
             assert sum(r["committed_basket_counts"]) + r["uncommitted_runs"] == 60
         assert (tmp_path / on_disk["replay"]["figures"][p]["file"]).stat().st_size > 1000
     assert results["rng_seed"] == 4
@@ -145,6 +149,32 @@ def test_seed001_json_has_what_the_issue_asks_for(tmp_path):
         s1.run(tmp_path, config, rng_seed=4)
 
 
+def test_goal_is_computed_from_the_numbers_not_asserted():
+    q = {"success_share": 0.5, "median_steps": 60.0}
+    good = {"q_learning": q, "x": {"success_share": 0.98, "median_steps": 20.0}}
+    slow = {"q_learning": q, "x": {"success_share": 0.98, "median_steps": 70.0}}
+    weak = {"q_learning": q, "x": {"success_share": 0.96, "median_steps": 20.0}}
+    assert s1._goal(good, "x", "P1")["met"]
+    assert not s1._goal(slow, "x", "P1")["met"]
+    assert not s1._goal(weak, "x", "P1")["met"]
+    assert s1._goal(weak, "x", "P2")["met"]  # P2 only has to beat Q-learning
+    assert not s1._goal({"q_learning": q, "x": {"success_share": 0.5, "median_steps": 9.0}},
+                        "x", "P2")["met"]
+
+
+def test_median_interval_brackets_the_median_and_narrows_with_n():
+    rng = np.random.default_rng(0)
+    small = rng.exponential(size=50)
+    big = rng.exponential(size=5000)
+    lo, hi = s1.median_interval(small)
+    assert lo <= np.median(small) <= hi
+    lo2, hi2 = s1.median_interval(big)
+    assert lo2 <= np.log(2) <= hi2  # the exponential's true median
+    assert hi2 - lo2 < hi - lo
+    with pytest.raises(InputError):
+        s1.median_interval([])
+
+
 def test_learners_are_scored_on_transfer_but_told_only_calibration(monkeypatch):
     seen = []
     original = s1.run_target_posterior
@@ -153,23 +183,52 @@ def test_learners_are_scored_on_transfer_but_told_only_calibration(monkeypatch):
         seen.append(np.asarray(calibration))
         return original(decode, n, calibration, config, rng)
 
+    original_adaptive = s1.run_target_adaptive
+
+    def spy_adaptive(decode, n, calibration, config, rng):
+        seen.append(np.asarray(calibration))
+        return original_adaptive(decode, n, calibration, config, rng)
+
     monkeypatch.setattr(s1, "run_target_posterior", spy)
-    s1.replay_participant("P2", s1.Seed001Config(runs=5), 0)
-    assert seen and all(np.allclose(c, s1.calibration_confusion("P2")) for c in seen)
+    monkeypatch.setattr(s1, "run_target_adaptive", spy_adaptive)
+    s1.replay_participant("P2", s1.Seed001Config(runs=5, selection_worlds=5), 0)
+    # 2 posterior learners + 2 adaptive learners + 2 adaptive rules on the worlds
+    assert len(seen) == 6
+    assert all(np.allclose(c, s1.calibration_confusion("P2")) for c in seen)
     assert not any(np.allclose(c, s1.transfer_confusion("P2")) for c in seen)
 
 
 def test_cli_writes_the_run_and_refuses_bad_input(tmp_path):
     runner = CliRunner()
     out = tmp_path / "run"
-    result = runner.invoke(experiment_app, ["seed001", "--runs", "20", "--out", str(out)])
+    result = runner.invoke(experiment_app, ["seed001", "--runs", "20", "--no-simulation",
+                                            "--out", str(out)])
     assert result.exit_code == 0, result.output
     assert "P1" in result.output and (out / "seed001.json").exists()
+    assert "not yet built" not in result.output
     assert json.loads((out / "seed001.json").read_text())["config"]["runs"] == 20
-    for args in (["--runs", "0"], ["--size", "huge"], ["--runs", "x"]):
+    for args in (["--runs", "0"], ["--size", "huge"], ["--runs", "x"],
+                 ["--participant", "P3"], ["--target", "0"], ["--target", "6"]):
         bad = tmp_path / "bad"
         result = runner.invoke(experiment_app, ["seed001", *args, "--out", str(bad)])
-        assert isinstance(result.exception, InputError)
+        assert isinstance(result.exception, InputError), args
         assert not bad.exists()  # nothing written half-way
     result = runner.invoke(experiment_app, ["seed001", "--runs", "5", "--out", str(out)])
     assert isinstance(result.exception, InputError)  # a directory holding files is refused
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--participant", "P3"], ["--participant", "'P3'"]),
+    (["--target", "7"], ["--target", "7"]),
+    (["--target", "0"], ["--target", "0"]),
+    (["--runs", "0"], ["--runs", "0"]),
+])
+def test_entry_point_prints_one_line_and_exits_2(tmp_path, capsys, args, words):
+    from neurocoach.cli import main
+
+    bad = tmp_path / "bad"
+    code = main(["experiment", "seed001", *args, "--out", str(bad)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert all(w in err[0] for w in words), err
+    assert not bad.exists()

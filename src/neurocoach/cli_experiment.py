@@ -1,11 +1,14 @@
 """The ``neurocoach experiment`` commands (wired into :mod:`neurocoach.cli` as ``experiment``).
 
-``neurocoach experiment seed001 [--runs N] [--size small|paper] [--seed N] --out DIR``
-replays seed 001's learning study on the seed's own decoder tables
-(:mod:`neurocoach.experiments.seed001`) and writes ``seed001.json`` and the Q-value
-figures into a new directory; a directory that holds anything is refused. Bad input
-raises :class:`~neurocoach._validate.InputError`, which ``neurocoach``'s entry point
-prints as one line with exit status 2; input is checked before anything is created.
+``neurocoach experiment seed001 [--runs N] [--size small|paper] [--seed N]
+[--participant P1|P2|all] [--target 1-5] [--no-simulation] [--decoder FILE] --out DIR``
+runs seed 001's learning study two ways (:mod:`neurocoach.experiments.seed001`): the
+replay of the seed's own decoder tables, and simulated observers through the EEG layer;
+it writes ``seed001.json``, the Q-value figures and the simulated observers' decoders
+(``decoder_P1.skops``, reusable with ``--decoder``) into a new directory; a directory
+that holds anything is refused. Bad input raises :class:`~neurocoach._validate.InputError`, which
+``neurocoach``'s entry point prints as one line with exit status 2; input is checked
+before anything is created.
 """
 
 from __future__ import annotations
@@ -31,51 +34,130 @@ experiment_app = typer.Typer(
 )
 console = Console()
 
+_PARTICIPANT_CHOICES = ("P1", "P2", "all")
+
 
 @experiment_app.callback()
 def _root() -> None:
     """Run the seeds' studies (seed 001: learning a chosen basket from ErrPs)."""
 
 
-def replay_table(results: dict) -> Table:
-    """Per participant and learner: found share (95 % CI) and steps, beside the seed's."""
-    table = Table(title="Seed 001 replay of Tables III-IV (learners know Tables I-II only)")
-    for column in ("participant", "learner", "found", "95 % CI", "median steps",
-                   "mean steps to commit", "runs", "seed reported"):
+def learner_table(results: dict, path: str) -> Table:
+    """Per participant and learner: found share (95 % CI) and steps, beside the seed's.
+
+    ``path`` is ``"replay"`` or ``"simulation"``; the participant's ``new_learner``
+    (picked on calibration-only worlds) is starred.
+    """
+    title = ("Seed 001 replay of Tables III-IV (learners know Tables I-II only)"
+             if path == "replay" else
+             "Seed 001 on simulated observers (learners know the simulated calibration only)")
+    table = Table(title=title)
+    table.add_column("", no_wrap=True)
+    table.add_column("learner", no_wrap=True)
+    for column in ("found", "95 % CI", "median steps [95 % CI]", "runs", "seed reported"):
         table.add_column(column)
     reported = results["seed_reported"]["q_learning"]
-    for p, part in results["replay"]["participants"].items():
+    for p, part in results[path]["participants"].items():
         for name, r in part["learners"].items():
             seed = (f"{reported[p]['success_share']:.0%}, ~{reported[p]['steps']} steps"
-                    if name == "q_learning" else "")
-            table.add_row(p, name, f"{r['success_share']:.3f}",
+                    if name == "q_learning" and path == "replay" else "")
+            star = " *" if name == part.get("new_learner") else ""
+            lo, hi = r["median_steps_ci95"]
+            table.add_row(p, name.replace("target_", "") + star, f"{r['success_share']:.3f}",
                           f"[{r['success_ci95'][0]:.3f}, {r['success_ci95'][1]:.3f}]",
-                          f"{r['median_steps']:.0f}", f"{r['mean_steps_committed']:.1f}",
+                          f"{r['median_steps']:.0f} [{lo:.0f}, {hi:.0f}]",
                           str(r["runs"]), seed)
     return table
+
+
+def replay_table(results: dict) -> Table:
+    """The replay's learner table (see :func:`learner_table`)."""
+    return learner_table(results, "replay")
+
+
+def confusion_table(title: str, matrix: list[list[float]], rows: list[str],
+                    columns: list[str]) -> Table:
+    """A 5x5 matrix of fractions printed in percent."""
+    table = Table(title=title)
+    table.add_column("")
+    for c in columns:
+        table.add_column(c)
+    for name, row in zip(rows, matrix, strict=True):
+        table.add_row(name, *(f"{100 * v:.1f}" for v in row))
+    return table
+
+
+def goal_lines(results: dict, path: str) -> list[str]:
+    """One line per participant: the issue's goal for the new learner, met or not."""
+    lines = []
+    for p, part in results[path]["participants"].items():
+        goal = part.get("goal")
+        if goal:
+            lines.append(f"{path} {p}: new learner {goal['learner']} ({goal['test']}): "
+                         f"{'met' if goal['met'] else 'NOT met'}")
+    return lines
 
 
 @experiment_app.command()
 def seed001(
     runs: Optional[str] = typer.Option(
-        None, help="Runs per participant and learner (default: 1000 small, 10000 paper)."),
-    size: str = typer.Option("small", help="small (1000 runs, seconds) or paper (10000 runs)."),
+        None, help="Runs per participant and learner, both paths (default: small 1000 "
+                   "replay / 100 simulated, paper 10000 / 1000)."),
+    size: str = typer.Option("small", help="small (about a minute) or paper (the seed's "
+                                           "120 ERPs per basket; a benchmark)."),
     seed: str = typer.Option("0", help="Random seed of the run (a non-negative integer)."),
+    participant: str = typer.Option("all", help="P1, P2 or all."),
+    target: Optional[str] = typer.Option(
+        None, help="Basket (1-5 from the left) the simulated observers choose; default "
+                   "the seed's (P1 4, P2 1). The replay keeps the seed's choices."),
+    simulation: bool = typer.Option(True, help="Also run the simulated observers."),
+    decoder: Optional[Path] = typer.Option(
+        None, help="A five-class detector file (.skops, e.g. a run's decoder_P1.skops) for "
+                   "the simulated observer instead of training one; needs --participant "
+                   "P1 or P2 and the seed's 32 channels at 256 Hz."),
     out: Optional[Path] = typer.Option(
         None, help="New run directory (default: runs/seed001-<time>); never overwritten."),
 ) -> None:
-    """Replay seed 001's Q-learning study and our target-posterior learners; write seed001.json."""
+    """Seed 001's study: Q-learning and our target learners, replay and simulation."""
     from neurocoach.experiments import run_dir as rd
     from neurocoach.experiments import seed001 as s1
 
     check_option("--size", size, s1.SIZES)
+    check_option("--participant", participant, _PARTICIPANT_CHOICES)
     n_runs = None if runs is None else parse_int("--runs", runs, min_value=1)
     rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
-    config = s1.Seed001Config.preset(size, runs=n_runs)
+    sim_target = None if target is None else parse_int("--target", target, min_value=1,
+                                                       max_value=5)
+    participants = s1.PARTICIPANTS if participant == "all" else (participant,)
+    config = s1.Seed001Config.preset(size, runs=n_runs, participants=participants,
+                                     simulate=simulation, sim_target=sim_target,
+                                     decoder_path=None if decoder is None else str(decoder))
+    if decoder is not None:
+        from neurocoach.experiments.seed001_simulation import load_trained_decoder
+
+        load_trained_decoder(decoder)  # refuses other channels or rates before any write
     directory = rd.new_run_dir(out, s1.KIND)  # refuses a directory that holds anything
     start = time.perf_counter()
     results = s1.run(directory, config, rng_seed)
     elapsed = time.perf_counter() - start
-    console.print(replay_table(results))
-    console.print("Simulation through the EEG layer: not yet built (no numbers).")
+    console.print(learner_table(results, "replay"))
+    lines = goal_lines(results, "replay")
+    if config.simulate:
+        console.print(learner_table(results, "simulation"))
+        names = list(results["replay"]["classes"])
+        for p, part in results["simulation"]["participants"].items():
+            console.print(confusion_table(
+                f"Simulated {p}: calibration confusion, % (10-fold CV)",
+                part["confusion"], names, names))
+            console.print(confusion_table(
+                f"Simulated {p}: transfer to basket {part['chosen_basket']}, % "
+                "(rows: basket reached)", part["transfer_confusion"],
+                [f"basket {b + 1}" for b in range(5)], names))
+        lines += goal_lines(results, "simulation")
+    else:
+        console.print("Simulated observers: skipped (--no-simulation).")
+    for line in lines:
+        console.print(line)
+    console.print("* = the participant's new learner, picked on worlds drawn from the "
+                  "calibration matrix alone")
     console.print(f"Run directory: {directory} ({s1.RESULTS_FILENAME}), {elapsed:.1f} s")

@@ -74,6 +74,7 @@ __all__ = [
     "SEED001_CLASSES",
     "SEED001_CLASS_NAMES",
     "SEED001_EVENT_LABELS",
+    "simulate_seed001_transfer",
     "Seed001Params",
     "SEED001_DEFAULT",
     "Seed001Truth",
@@ -409,8 +410,12 @@ def _run_labels(rng: np.random.Generator, n: int) -> np.ndarray:
 
 
 def _simulate_run(rng: np.random.Generator, params: Seed001Params, topo: dict,
-                  labels: np.ndarray, line_amp: np.ndarray, line_phase: float
-                  ) -> tuple[np.ndarray, dict]:
+                  gaze: np.ndarray, errors: np.ndarray, line_amp: np.ndarray,
+                  line_phase: float) -> tuple[np.ndarray, dict]:
+    """One run. ``gaze`` (n_movements,): where the robot went, in baskets from the
+    centre (the eyes follow it); ``errors``: the error the observer judges, in baskets
+    from the chosen one (the ErrP and its lateral component follow it). In the
+    calibration experiment the centre is the chosen basket and the two are equal."""
     fs = params.sfreq_hz
     n_ch = len(params.channels)
     T = int(round(params.run_s * fs))
@@ -438,7 +443,6 @@ def _simulate_run(rng: np.random.Generator, params: Seed001Params, topo: dict,
     stim = np.array([s * seq_s + params.countdown_s + m * params.movement_s + params.initial_s
                      for s in range(params.sequences_per_run)
                      for m in range(params.movements_per_sequence)])
-    offsets = np.array([_OFFSET[SEED001_CLASSES[k]] for k in labels])
     n_mov = stim.size
 
     # evoked responses, ErrP and lateral component: one window per movement
@@ -448,7 +452,7 @@ def _simulate_run(rng: np.random.Generator, params: Seed001Params, topo: dict,
     sig = np.sqrt(np.log1p(params.errp_amplitude_cv**2))
     for k in range(n_mov):
         _add_local(x, fs, stim[k], topo["vep"] * _UV, vep)
-        size = abs(int(offsets[k]))
+        size = abs(int(errors[k]))
         if size == 0:
             continue
         jit = params.errp_jitter_s * rng.standard_normal()
@@ -460,7 +464,7 @@ def _simulate_run(rng: np.random.Generator, params: Seed001Params, topo: dict,
             strict=True))
         _add_local(x, fs, stim[k], topo["errp"] * (gain * _UV), errp)
         lat_wave = np.exp(-0.5 * ((tt - params.lateral_latency_s) / params.lateral_width_s) ** 2)
-        side = -np.sign(offsets[k])  # positive over the hemisphere opposite the error
+        side = -np.sign(errors[k])  # positive over the hemisphere opposite the error
         _add_local(x, fs, stim[k], topo["lateral"] * (side * size * params.lateral_uv
                                                      * params.snr * _UV), lat_wave)
 
@@ -473,7 +477,7 @@ def _simulate_run(rng: np.random.Generator, params: Seed001Params, topo: dict,
     for k in range(n_mov):
         pulse = _edge_pulse(tw, 0.0, dur[k])
         # leftward look (negative offset) makes the left-eye side positive
-        amp = -offsets[k] * params.eog_uv_per_basket * _UV
+        amp = -gaze[k] * params.eog_uv_per_basket * _UV
         if amp:
             _add_local(x, fs, stim[k] + onset[k], topo["heog"] * amp, pulse)
             back = onset[k] + params.eog_latency_sd_s * rng.standard_normal()
@@ -554,7 +558,8 @@ def simulate_seed001(
     chunks, stim, labels, onset, dur, blinks, muscles = [], [], [], [], [], [], []
     for r in range(n_runs):
         lab = _run_labels(rng, params.movements_per_run)
-        x, tr = _simulate_run(rng, params, topo, lab, line_amp, line_phase)
+        offsets = np.array([_OFFSET[SEED001_CLASSES[k]] for k in lab])
+        x, tr = _simulate_run(rng, params, topo, offsets, offsets, line_amp, line_phase)
         t0 = r * params.run_s
         chunks.append(x)
         stim.append(tr["stimulus_s"] + t0)
@@ -583,6 +588,67 @@ def simulate_seed001(
     truth = Seed001Truth(stim_s, labels_a, np.concatenate(onset), np.concatenate(dur),
                          np.concatenate(blinks), np.concatenate(muscles))
     return raw, truth
+
+
+def _transfer_label(basket0: int, error: int) -> str:
+    return f"basket{basket0 + 1}/error{error:+d}"
+
+
+def simulate_seed001_transfer(rng: np.random.Generator, params: Seed001Params,
+                              chosen_basket: int, n_trials: int = 12) -> mne.io.RawArray:
+    """Simulate the transfer experiment: the observer judges against a chosen basket.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    params : Seed001Params
+        The participant in this session.
+    chosen_basket : int
+        The basket the observer chose, 1-5 from the left.
+    n_trials : int
+        Trials of 5 sequences x 10 movements; baskets balanced within each trial.
+
+    Returns
+    -------
+    mne.io.RawArray
+        ``(32 channels, n_times)`` volts; one annotation per movement at the stimulus,
+        ``'basket<b>/error<e>'`` (``b`` 1-5 reached, ``e`` the signed error in baskets
+        relative to the chosen one, negative to the left); ``'countdown'`` per sequence.
+    """
+    _check_rng(rng)
+    if not isinstance(params, Seed001Params):
+        raise InputError(f"params must be a Seed001Params; got {type(params).__name__}.")
+    chosen0 = check_int("chosen_basket", chosen_basket, min_value=1,
+                        max_value=len(SEED001_CLASSES)) - 1
+    n_trials = check_int("n_trials", n_trials, min_value=1, max_value=1000)
+    topo = _topographies(params)
+    n_ch = len(params.channels)
+    line_amp = params.line_uv * np.exp(rng.normal(0.0, 0.5, n_ch))
+    line_phase = float(rng.uniform(0, 2 * np.pi))
+    chunks, onsets, desc = [], [], []
+    seq_s = params.countdown_s + params.movements_per_sequence * params.movement_s
+    for r in range(n_trials):
+        baskets = _run_labels(rng, params.movements_per_run)
+        x, truth = _simulate_run(rng, params, topo, baskets - 2, baskets - chosen0,
+                                 line_amp, line_phase)
+        stim = truth["stimulus_s"]
+        t0 = r * params.run_s
+        chunks.append(x)
+        for s in range(params.sequences_per_run):
+            onsets.append(t0 + s * seq_s)
+            desc.append("countdown")
+        onsets.extend((stim + t0).tolist())
+        desc.extend(_transfer_label(int(b), int(b) - chosen0) for b in baskets)
+    info = mne.create_info(list(params.channels), params.sfreq_hz, ch_types="eeg")
+    raw = mne.io.RawArray(np.concatenate(chunks, axis=1), info, verbose="error")
+    raw.set_montage(_make_montage(params.montage), verbose="error")
+    raw.info["line_freq"] = params.line_freq_hz
+    order = np.argsort(onsets, kind="stable")
+    durations = np.where(np.asarray(desc) == "countdown", params.countdown_s, params.final_s)
+    raw.set_annotations(mne.Annotations(np.asarray(onsets)[order], durations[order],
+                                        np.asarray(desc)[order]))
+    return raw
+
 
 
 def seed001_epochs(raw: mne.io.BaseRaw, tmin_s: float = -0.2, tmax_s: float | None = None,

@@ -8,16 +8,29 @@ see only the calibration matrices (Tables I-II,
 :data:`neurocoach.experiments.decode_reported.SEED001_CONFUSION`), never the transfer
 matrices they are scored on.
 
+**Simulation** (:mod:`neurocoach.experiments.seed001_simulation`): simulated
+observers through the EEG layer; the decoder trained on the first experiment gives
+the calibration ``confusion`` the learners may know, its transfer to the freely
+chosen basket gives ``transfer_confusion``, and each step's class comes from a
+decoded simulated ERP of the basket reached.
+
+Learners (:data:`LEARNERS`): Q-learning as the seed ran it; the fixed robust target
+posterior (five classes, or Correct versus error only); the adaptive target learner
+of :mod:`neurocoach.learn.basket_adaptive` with information-gain or Thompson actions.
+Which of the two adaptive rules is a participant's ``new_learner`` is decided on
+worlds drawn from that participant's calibration matrix alone
+(:mod:`neurocoach.learn.basket_worlds`), never by the score it is judged on.
+
 "Finds", for every learner alike: within the step budget (200) the learner commits to
 a basket by its own documented stopping test (posterior 0.99 for the posterior
 learners; see :class:`~neurocoach.learn.basket_learners.QLearningConfig` for
 Q-learning), and the run counts as found when that basket is the chosen one. Steps are
-counted to commitment (the budget for a run that never commits).
+counted to commitment (the budget for a run that never commits). Intervals: Wilson for
+shares, binomial order statistics for medians.
 
 :func:`run` writes ``seed001.json`` (``replay``, ``simulation``, ``rng_seed``,
 ``config``, ``versions``, ``seed_reported``) and the Q-value figures (the seed's
-Figs. 4-5) into a fresh directory. The simulation through the EEG layer is not built
-yet; ``simulation`` says so and holds no numbers.
+Figs. 4-5, for both paths) into a fresh directory, after everything is computed.
 """
 
 from __future__ import annotations
@@ -33,6 +46,16 @@ import numpy as np
 from neurocoach._validate import InputError, check_int, check_option
 from neurocoach.experiments.decode_reported import SEED001_CONFUSION
 from neurocoach.experiments.run_dir import versions, write_json_exclusive
+from neurocoach.experiments.seed001_simulation import (
+    SIM_PARTICIPANTS,
+    SIM_SIZES,
+    PoolDecoder,
+    TrainedDecoder,
+    load_trained_decoder,
+    save_trained_decoder,
+    simulate_participant,
+)
+from neurocoach.learn.basket_adaptive import AdaptiveConfig, run_target_adaptive
 from neurocoach.learn.basket_learners import (
     CLASS_NAMES,
     N_BASKETS,
@@ -43,10 +66,13 @@ from neurocoach.learn.basket_learners import (
     run_q_learning,
     run_target_posterior,
 )
+from neurocoach.learn.basket_worlds import select_by_worlds
 
 logger = logging.getLogger(__name__)
 
 __all__ = [
+    "ADAPTIVE_LEARNERS",
+    "GOAL_P1_SHARE",
     "KIND",
     "LEARNERS",
     "PARTICIPANTS",
@@ -57,9 +83,11 @@ __all__ = [
     "SIZES",
     "Seed001Config",
     "calibration_confusion",
+    "median_interval",
     "replay_decoder",
     "replay_participant",
     "run",
+    "simulation_participant",
     "transfer_confusion",
     "transfer_derived",
     "wilson_interval",
@@ -69,9 +97,17 @@ KIND = "seed001"
 RESULTS_FILENAME = "seed001.json"
 SIZES = ("small", "paper")
 PARTICIPANTS = ("P1", "P2")
-#: Learners compared: Q-learning as the seed ran it, and the target posterior reading
-#: all five classes or only Correct versus error.
-LEARNERS = ("q_learning", "target_posterior", "target_posterior_correct_only")
+#: The two action rules of the adaptive learner; calibration-only worlds pick one per
+#: participant as its ``new_learner``.
+ADAPTIVE_LEARNERS = ("target_adaptive_info", "target_adaptive_thompson")
+#: Learners compared: Q-learning as the seed ran it, the fixed robust target posterior
+#: reading all five classes or only Correct versus error, and the adaptive learner
+#: (:mod:`neurocoach.learn.basket_adaptive`) with either action rule.
+LEARNERS = ("q_learning", "target_posterior", "target_posterior_correct_only",
+            *ADAPTIVE_LEARNERS)
+#: The issue's goal: P1 found in at least this share of runs (and, for P2, more often
+#: than Q-learning), each at fewer median steps than Q-learning.
+GOAL_P1_SHARE = 0.97
 
 # Seed 001 Tables III (P1) and IV (P2), %, transcribed: rows the basket reached, from the
 # left (P1: Left-3, Left-2, Left-1, Correct, Right-1; P2: Correct, Right-1..Right-4),
@@ -181,37 +217,93 @@ class Seed001Config:
     Attributes
     ----------
     runs : int
-        Runs per participant and learner (small 1000, paper 10000).
+        Replay runs per participant and learner (small 1000, paper 10000).
     budget : int
         Steps allowed before a run counts as not found.
     q_learning : QLearningConfig
     posterior : PosteriorConfig
         Settings of ``target_posterior``; ``target_posterior_correct_only`` uses the
         same with ``evidence="correct"``.
+    adaptive : AdaptiveConfig
+        Settings of ``target_adaptive_info`` and ``target_adaptive_thompson`` (the
+        ``action`` field is set per learner).
+    selection_worlds : int
+        Calibration-only worlds (:mod:`neurocoach.learn.basket_worlds`) on which the
+        two adaptive action rules are compared, per participant and path; the winner
+        is the participant's ``new_learner``.
     participants : tuple of str
+    simulate : bool
+        Run the simulation path through the EEG layer.
+    sim_size : {"small", "paper"}
+        Size of the simulated experiments (:data:`SIM_SIZES`).
+    sim_runs : int
+        Learner runs per simulated participant (small 100, paper 1000).
+    sim_calibration_trials, sim_transfer_trials : int
+        Trials (5 sequences x 10 movements) of the simulated first and transfer
+        experiments.
+    sim_target : int or None
+        Overrides the basket (1-5) every simulated participant chooses; ``None`` keeps
+        the seed's choices (P1 the 4th, P2 the 1st).
+    decoder_path : str or None
+        A five-class detector file (``.skops``, as this study writes) to use for the
+        one simulated participant instead of training one; it must take the seed's
+        32 channels at 256 Hz.
     """
 
     runs: int = 1000
     budget: int = 200
     q_learning: QLearningConfig = field(default_factory=QLearningConfig)
     posterior: PosteriorConfig = field(default_factory=PosteriorConfig)
+    adaptive: AdaptiveConfig = field(default_factory=AdaptiveConfig)
+    selection_worlds: int = 400
     participants: tuple[str, ...] = PARTICIPANTS
+    simulate: bool = True
+    sim_size: str = "small"
+    sim_runs: int = SIM_SIZES["small"]["runs"]
+    sim_calibration_trials: int = SIM_SIZES["small"]["calibration_trials"]
+    sim_transfer_trials: int = SIM_SIZES["small"]["transfer_trials"]
+    sim_target: int | None = None
+    decoder_path: str | None = None
 
     def __post_init__(self) -> None:
         check_int("--runs", self.runs, min_value=1)
         check_int("budget", self.budget, min_value=1)
+        check_int("selection_worlds", self.selection_worlds, min_value=1)
+        if not self.participants:
+            raise InputError("--participant must name at least one of 'P1', 'P2'.")
         for p in self.participants:
             _participant(p)
-        if self.q_learning.budget != self.budget or self.posterior.budget != self.budget:
+        if (self.q_learning.budget != self.budget or self.posterior.budget != self.budget
+                or self.adaptive.budget != self.budget):
             raise InputError("the learners' budgets must equal the study's budget "
                              f"({self.budget}).")
+        check_option("sim_size", self.sim_size, SIZES)
+        check_int("sim_runs", self.sim_runs, min_value=1)
+        # 10-fold CV needs at least 10 epochs per class: 2 trials give 20
+        check_int("sim_calibration_trials", self.sim_calibration_trials, min_value=2)
+        check_int("sim_transfer_trials", self.sim_transfer_trials, min_value=1)
+        if self.sim_target is not None:
+            check_int("--target", self.sim_target, min_value=1, max_value=N_BASKETS)
+        if self.decoder_path is not None and len(self.participants) != 1:
+            raise InputError("--decoder is one participant's decoder: give --participant "
+                             "P1 or P2 with it.")
 
     @classmethod
-    def preset(cls, size: str, runs: int | None = None) -> "Seed001Config":
-        """``small`` (1000 runs) or ``paper`` (10000 runs); ``runs`` overrides."""
+    def preset(cls, size: str, runs: int | None = None, **kwargs) -> "Seed001Config":
+        """``small`` or ``paper``; ``runs`` overrides the runs of both paths.
+
+        small: 1000 replay runs, simulated experiments of 6 + 4 trials, 100 simulated
+        runs, 400 selection worlds. paper: 10000 replay runs, 12 + 12 trials (about 120
+        ERPs per basket, as the seed), 1000 simulated runs, 2000 selection worlds.
+        """
         check_option("--size", size, SIZES)
-        default = 1000 if size == "small" else 10000
-        return cls(runs=default if runs is None else runs)
+        sim = SIM_SIZES[size]
+        replay_runs = 1000 if size == "small" else 10000
+        return cls(runs=replay_runs if runs is None else runs,
+                   sim_runs=sim["runs"] if runs is None else runs,
+                   selection_worlds=400 if size == "small" else 2000,
+                   sim_size=size, sim_calibration_trials=sim["calibration_trials"],
+                   sim_transfer_trials=sim["transfer_trials"], **kwargs)
 
     def as_dict(self) -> dict:
         d = dataclasses.asdict(self)
@@ -223,17 +315,25 @@ class Seed001Config:
         d["q_learning"]["stopping_test"] = (
             "commit to the greedy action once it has been greedy for `patience` "
             "consecutive steps with a positive Q-value")
+        d["adaptive"]["stopping_test"] = (
+            "commit to the most probable target once its posterior, summed over the "
+            "position weights and concentrations, reaches commit_posterior")
+        d["adaptive"]["action"] = "set per learner: info / thompson"
+        d["simulation_participants"] = SIM_PARTICIPANTS
         return d
 
 
-def _learner(name: str, config: Seed001Config, participant: str):
+def _learner(name: str, config: Seed001Config, calibration: np.ndarray):
+    """``runner(decode, n_runs, rng) -> LearnerOutcome`` told only ``calibration``."""
     if name == "q_learning":
         return lambda dec, n, rng: run_q_learning(dec, n, config.q_learning, rng)
+    if name.startswith("target_adaptive_"):
+        adaptive = dataclasses.replace(config.adaptive, action=name[len("target_adaptive_"):])
+        return lambda dec, n, rng: run_target_adaptive(dec, n, calibration, adaptive, rng)
     post = config.posterior
     if name == "target_posterior_correct_only":
         post = dataclasses.replace(post, evidence="correct")
-    calib = calibration_confusion(participant)
-    return lambda dec, n, rng: run_target_posterior(dec, n, calib, post, rng)
+    return lambda dec, n, rng: run_target_posterior(dec, n, calibration, post, rng)
 
 
 def _summary(outcome: LearnerOutcome, chosen0: int, budget: int) -> dict:
@@ -249,6 +349,7 @@ def _summary(outcome: LearnerOutcome, chosen0: int, budget: int) -> dict:
         "success_ci95": list(wilson_interval(int(found.sum()), n)),
         "committed_share": float(committed.mean()),
         "median_steps": float(np.median(outcome.steps)),
+        "median_steps_ci95": list(median_interval(outcome.steps)),
         "mean_steps_committed": mean,
         "mean_steps_committed_ci95": [mean - half, mean + half],
         "committed_basket_counts": np.bincount(outcome.committed_basket + 1,
@@ -257,6 +358,67 @@ def _summary(outcome: LearnerOutcome, chosen0: int, budget: int) -> dict:
         "runs": int(n),
         "budget": int(budget),
     }
+
+
+def median_interval(values, z: float = 1.959964) -> tuple[float, float]:
+    """Distribution-free 95 % interval of the median (binomial order statistics).
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+
+    Returns
+    -------
+    (low, high) : order statistics ``j`` and ``k`` with ``j, k = n/2 -+ z sqrt(n)/2``.
+    """
+    v = np.sort(np.asarray(values, dtype=float))
+    n = v.size
+    if n == 0:
+        raise InputError("median_interval needs at least one value.")
+    half = z * np.sqrt(n) / 2.0
+    lo = int(np.clip(np.floor(n / 2.0 - half), 0, n - 1))
+    hi = int(np.clip(np.ceil(n / 2.0 + half), 0, n - 1))
+    return float(v[lo]), float(v[hi])
+
+
+def _select(calibration: np.ndarray, config: Seed001Config, seed: np.random.SeedSequence
+            ) -> dict:
+    """Compare the adaptive action rules on calibration-only worlds."""
+    candidates = [(name, _learner(name, config, calibration)) for name in ADAPTIVE_LEARNERS]
+    best, scores = select_by_worlds(calibration, candidates, config.selection_worlds,
+                                    np.random.default_rng(seed))
+    return {"chosen": best, "scores": scores, "n_worlds": config.selection_worlds,
+            "note": "worlds drawn from the calibration matrix alone "
+                    "(neurocoach.learn.basket_worlds); the transfer matrix is never seen"}
+
+
+def _run_learners(decoder_factory: Callable[[int, np.random.Generator], Callable],
+                  calibration: np.ndarray, chosen0: int, n_runs: int, config: Seed001Config,
+                  key: tuple[int, ...], rng_seed: int) -> tuple[dict, dict]:
+    """Every learner on one participant; learner ``j`` draws from ``key + (j,)``."""
+    learners, outcomes = {}, {}
+    for j, name in enumerate(LEARNERS):
+        rng = np.random.default_rng(np.random.SeedSequence(rng_seed, spawn_key=key + (j,)))
+        decode = decoder_factory(n_runs, rng)
+        outcome = _learner(name, config, calibration)(decode, n_runs, rng)
+        outcomes[name] = outcome
+        learners[name] = _summary(outcome, chosen0, config.budget)
+        if hasattr(decode, "reused"):
+            learners[name]["pool_reshuffles"] = int(decode.reused)
+    return learners, outcomes
+
+
+def _goal(learners: dict, new: str, participant: str) -> dict:
+    """The issue's goal for ``new`` against Q-learning, computed from the numbers."""
+    q, r = learners["q_learning"], learners[new]
+    fewer = r["median_steps"] < q["median_steps"]
+    if participant == "P1":
+        met = r["success_share"] >= GOAL_P1_SHARE and fewer
+        test = f"success_share >= {GOAL_P1_SHARE} and median_steps < Q-learning's"
+    else:
+        met = r["success_share"] > q["success_share"] and fewer
+        test = "success_share > Q-learning's and median_steps < Q-learning's"
+    return {"learner": new, "test": test, "met": bool(met)}
 
 
 def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
@@ -269,32 +431,72 @@ def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
     config : Seed001Config
     rng_seed : int
         Root seed; learner ``j`` of participant ``i`` draws from
-        ``SeedSequence(rng_seed, spawn_key=(1, i, j))``.
+        ``SeedSequence(rng_seed, spawn_key=(1, i, j))``, the selection worlds from
+        ``(4, 0, i)``.
 
     Returns
     -------
     summary : dict
-        ``chosen_basket`` (1-based), ``learners`` -> per-learner summary.
+        ``chosen_basket`` (1-based), ``learners`` -> per-learner summary,
+        ``selection``, ``new_learner``, ``goal``.
     outcomes : dict of LearnerOutcome
     """
     _participant(participant)
     decode = replay_decoder(transfer_confusion(participant))
+    calibration = calibration_confusion(participant)
     chosen0 = SEED001_CHOSEN_BASKET[participant] - 1
     i = PARTICIPANTS.index(participant)
-    learners, outcomes = {}, {}
-    for j, name in enumerate(LEARNERS):
-        rng = np.random.default_rng(np.random.SeedSequence(rng_seed, spawn_key=(1, i, j)))
-        outcome = _learner(name, config, participant)(decode, config.runs, rng)
-        outcomes[name] = outcome
-        learners[name] = _summary(outcome, chosen0, config.budget)
-        logger.info("replay %s %s: found %.3f", participant, name,
-                    learners[name]["success_share"])
+    learners, outcomes = _run_learners(lambda n, rng: decode, calibration, chosen0,
+                                       config.runs, config, (1, i), rng_seed)
+    selection = _select(calibration, config,
+                        np.random.SeedSequence(rng_seed, spawn_key=(4, 0, i)))
+    for name, r in learners.items():
+        logger.info("replay %s %s: found %.3f", participant, name, r["success_share"])
     return {"chosen_basket": chosen0 + 1,
             "transfer_row_labels": list(TRANSFER_ROW_LABELS[participant]),
-            "learners": learners}, outcomes
+            "learners": learners, "selection": selection,
+            "new_learner": selection["chosen"],
+            "goal": _goal(learners, selection["chosen"], participant)}, outcomes
 
 
-def _q_figure(path: Path, participant: str, outcome: LearnerOutcome, chosen0: int) -> dict:
+def simulation_participant(participant: str, config: Seed001Config, rng_seed: int,
+                           ) -> tuple[dict, dict[str, LearnerOutcome], TrainedDecoder]:
+    """The whole pipeline on one simulated observer, then every learner on its pool.
+
+    Learners know only the simulated calibration ``confusion`` (10-fold CV of the
+    first experiment); each step's class comes from decoding a simulated transfer
+    ERP of the basket reached (:class:`~neurocoach.experiments.seed001_simulation.PoolDecoder`).
+    Learner ``j`` of participant ``i`` draws from ``SeedSequence(rng_seed,
+    spawn_key=(3, i, j))``; the selection worlds from ``(4, 1, i)``.
+
+    Returns the summary, the learners' outcomes and the decoder used (trained here,
+    or loaded from ``config.decoder_path``).
+    """
+    _participant(participant)
+    i = PARTICIPANTS.index(participant)
+    given = (None if config.decoder_path is None
+             else load_trained_decoder(config.decoder_path))
+    sim = simulate_participant(participant, config.sim_size, rng_seed,
+                               chosen_basket=config.sim_target,
+                               calibration_trials=config.sim_calibration_trials,
+                               transfer_trials=config.sim_transfer_trials, decoder=given)
+    chosen0 = sim["chosen_basket"] - 1
+    pools = sim["pools"]
+    learners, outcomes = _run_learners(lambda n, rng: PoolDecoder(pools, n, rng),
+                                       sim["confusion"], chosen0, config.sim_runs, config,
+                                       (3, i), rng_seed)
+    selection = _select(sim["confusion"], config,
+                        np.random.SeedSequence(rng_seed, spawn_key=(4, 1, i)))
+    summary = {k: v for k, v in sim.items() if k not in ("pools", "decoder")}
+    summary["confusion"] = np.asarray(sim["confusion"]).tolist()
+    summary["transfer_confusion"] = np.asarray(sim["transfer_confusion"]).tolist()
+    summary["pool_sizes"] = [int(p.size) for p in pools]
+    summary.update(learners=learners, selection=selection, new_learner=selection["chosen"],
+                   goal=_goal(learners, selection["chosen"], participant))
+    return summary, outcomes, sim["decoder"]
+
+
+def _q_figure(path: Path, title: str, outcome: LearnerOutcome, chosen0: int) -> dict:
     """Plot Q-values per action against steps for the first run that found the basket."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -312,8 +514,7 @@ def _q_figure(path: Path, participant: str, outcome: LearnerOutcome, chosen0: in
         ax.plot(x, q[:steps, a], lw=2.0 if a == chosen0 else 1.2, label=label)
     ax.set_xlabel("step")
     ax.set_ylabel("Q-value")
-    ax.set_title(f"Q-learning on the replay of the seed's table, {participant} "
-                 f"(run {run_index})")
+    ax.set_title(f"{title} (run {run_index})", fontsize=9)
     ax.legend(fontsize=8)
     fig.savefig(path, dpi=100)
     return {"file": path.name, "run": run_index, "steps": steps,
@@ -321,30 +522,54 @@ def _q_figure(path: Path, participant: str, outcome: LearnerOutcome, chosen0: in
 
 
 def run(directory: Path, config: Seed001Config, rng_seed: int) -> dict:
-    """Run the replay study, write ``seed001.json`` and the figures into ``directory``.
+    """Run the replay and the simulation, write ``seed001.json`` and the figures.
 
     ``directory`` must exist (see :func:`neurocoach.experiments.run_dir.new_run_dir`).
-    The JSON is written last and whole, after the figures.
+    Everything is computed before anything is written; the figures come next and the
+    JSON last and whole, so a failure leaves no results file.
     """
     directory = Path(directory)
     rng_seed = check_int("--seed", rng_seed, min_value=0)
-    participants, figures = {}, {}
+    if (directory / RESULTS_FILENAME).exists():
+        raise InputError(f"{directory / RESULTS_FILENAME} already exists; it is never "
+                         "overwritten.")
+    replay, replay_q, sim, sim_q, decoders = {}, {}, {}, {}, {}
     for p in config.participants:
         summary, outcomes = replay_participant(p, config, rng_seed)
         summary["calibration_confusion"] = calibration_confusion(p).tolist()
         summary["transfer_confusion"] = transfer_confusion(p).tolist()
-        participants[p] = summary
-        fig_num = 4 if p == "P1" else 5
-        figures[p] = _q_figure(directory / f"fig{fig_num}_q_values_{p}.png", p,
-                               outcomes["q_learning"], SEED001_CHOSEN_BASKET[p] - 1)
+        replay[p] = summary
+        replay_q[p] = outcomes["q_learning"]
+        if config.simulate:
+            sim[p], outcomes, decoders[p] = simulation_participant(p, config, rng_seed)
+            sim_q[p] = outcomes["q_learning"]
+    figures, sim_figures = {}, {}
+    for p in config.participants:
+        n = 4 if p == "P1" else 5
+        figures[p] = _q_figure(directory / f"fig{n}_q_values_{p}.png",
+                               f"Q-learning on the replay of the seed's table, {p}",
+                               replay_q[p], replay[p]["chosen_basket"] - 1)
+        if config.simulate:
+            sim_figures[p] = _q_figure(
+                directory / f"sim_fig{n}_q_values_{p}.png",
+                f"Q-learning on simulated observer {p} (EEG layer)", sim_q[p],
+                sim[p]["chosen_basket"] - 1)
+            if config.decoder_path is None:  # reusable with --decoder
+                sim[p]["decoder_file"] = save_trained_decoder(
+                    directory / f"decoder_{p}.skops", decoders[p]).name
+    simulation = {"built": bool(config.simulate), "participants": sim, "figures": sim_figures,
+                  "classes": list(CLASS_NAMES),
+                  "note": ("simulated observers through the EEG layer: the seed's protocol, "
+                           "AdaBoost over functional trees trained on the first experiment "
+                           "(confusion = its 10-fold CV), kept for the transfer to a freely "
+                           "chosen basket (transfer_confusion); each step's class is drawn "
+                           "without reuse from the decoded transfer epochs of the basket "
+                           "reached" if config.simulate else "not run (simulate=False)")}
     results = {
-        "replay": {"participants": participants, "figures": figures,
-                   "classes": list(CLASS_NAMES),
+        "replay": {"participants": replay, "figures": figures, "classes": list(CLASS_NAMES),
                    "note": "decoded classes drawn from the seed's Tables III-IV; learners "
                            "use only Tables I-II"},
-        "simulation": {"built": False, "participants": {},
-                       "note": "simulated observers through the EEG layer: not yet built; "
-                               "no numbers"},
+        "simulation": simulation,
         "rng_seed": rng_seed,
         "config": config.as_dict(),
         "versions": versions(),

@@ -13,6 +13,9 @@ step budget without committing.
   a tempered likelihood), choosing the action of largest expected information gain,
   committing at posterior :attr:`PosteriorConfig.commit_posterior`.
 
+The adaptive learner that learns the transfer confusion online lives in
+:mod:`neurocoach.learn.basket_adaptive`.
+
 ``decode(actions, rng) -> classes`` is the only contact with the observer: the replay
 draws classes from published tables, a simulation from a trained decoder.
 """

@@ -103,26 +103,22 @@ def test_kaggle_layout_resampled_and_with_eog(tmp_path, observer):
     assert lda["balanced_accuracy"] > 0.65, lda
 
 
-def test_errp_refuses_recordings_without_outcome_labels(tmp_path, observer):
-    raw = observer.copy()
+def _relabelled(raw):
+    raw = raw.copy()
     raw.set_annotations(mne.Annotations([1.0, 2.0], [0, 0], ["stim", "stim"]))
-    data = tmp_path / "plain"
+    return raw
+
+
+@pytest.mark.parametrize("make, message", [
+    (_relabelled, "no 'correct' or 'error' annotation"),
+    (lambda raw: raw.copy().crop(tmax=30.0), "10-fold CV needs at least 10 of each class"),
+])
+def test_errp_refuses_bad_recordings_and_writes_nothing(tmp_path, observer, make, message):
+    data = tmp_path / "data"
     data.mkdir()
-    raw.save(data / "sub-01_ses-01_raw.fif", verbose="error")
+    make(observer).save(data / "sub-01_ses-01_raw.fif", verbose="error")
     out = tmp_path / "out"
     out.mkdir()
-    with pytest.raises(InputError, match="no 'correct' or 'error' annotation"):
+    with pytest.raises(InputError, match=message):
         run_benchmark("errp", out, data=data)
     assert list(out.iterdir()) == []  # nothing written
-
-
-def test_errp_refuses_too_few_epochs_per_class(tmp_path, observer):
-    raw = observer.copy().crop(tmax=30.0)
-    data = tmp_path / "short"
-    data.mkdir()
-    raw.save(data / "sub-01_ses-01_raw.fif", verbose="error")
-    out = tmp_path / "out"
-    out.mkdir()
-    with pytest.raises(InputError, match="10-fold CV needs at least 10 of each class"):
-        run_benchmark("errp", out, data=data)
-    assert list(out.iterdir()) == []

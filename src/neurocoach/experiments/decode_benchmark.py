@@ -469,9 +469,9 @@ def _seed001_figures(out: Path, recordings, confusion: dict) -> list[str]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import mne
-    import scipy.stats
 
     from neurocoach.eeg.simulate_seed001 import SEED001_CLASS_NAMES, seed001_epochs
+    from neurocoach.report.erp_figures import erp_contrast
 
     names = []
     subjects = sorted({r.subject for r in recordings})
@@ -491,18 +491,8 @@ def _seed001_figures(out: Path, recordings, confusion: dict) -> list[str]:
         topo_data.append((raws[0].info, full, y, t))
         for col, (title, a, b) in enumerate(contrasts):
             ax = axes[row, col]
-            ea, eb = X[a(y)], X[b(y)]
-            _, p = scipy.stats.f_oneway(ea, eb, axis=0)
-            ax.plot(t, ea.mean(0), label=title.split(" vs ")[0])
-            ax.plot(t, eb.mean(0), label=title.split(" vs ")[1])
-            sig = p < 0.05
-            ax.fill_between(t, 0, 1, where=sig, transform=ax.get_xaxis_transform(),
-                            color="0.85", step="mid")
-            ax.axvline(0, color="k", lw=0.6)
-            ax.set_title(f"P{row + 1} Cz: {title} (ANOVA p<0.05 shaded)", fontsize=8)
-            ax.set_xlabel("time after stimulus (s)")
-            ax.set_ylabel("µV")
-            ax.legend(fontsize=6)
+            erp_contrast(ax, t, X[a(y)], X[b(y)], tuple(title.split(" vs ")),
+                         f"P{row + 1} Cz: {title}", "time after stimulus (s)")
     fig.tight_layout()
     fig.savefig(out / "seed001_erp_cz_anova.png", dpi=110)
     plt.close(fig)

@@ -223,7 +223,8 @@ def _figure(out: Path, X: np.ndarray, y: np.ndarray, subj: np.ndarray, names: li
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import scipy.stats
+
+    from neurocoach.report.erp_figures import erp_contrast
 
     site = next((c for c in ("FCz", "Cz", "Fz") if c in names), None)
     if site is None:
@@ -236,16 +237,8 @@ def _figure(out: Path, X: np.ndarray, y: np.ndarray, subj: np.ndarray, names: li
     for ax, s in zip(axes[0], subjects, strict=True):
         m = subj == s
         err, cor = X[m & (y == 1), k] * 1e6, X[m & (y == 0), k] * 1e6
-        _, p = scipy.stats.f_oneway(err, cor, axis=0)
-        ax.plot(t, err.mean(0), label=f"error (n={len(err)})")
-        ax.plot(t, cor.mean(0), label=f"correct (n={len(cor)})")
-        ax.fill_between(t, 0, 1, where=p < 0.05, transform=ax.get_xaxis_transform(),
-                        color="0.85", step="mid")
-        ax.axvline(0, color="k", lw=0.6)
-        ax.set_title(f"sub-{s} {site} (ANOVA p<0.05 shaded)", fontsize=8)
-        ax.set_xlabel("time after feedback (s)")
-        ax.set_ylabel("µV")
-        ax.legend(fontsize=6)
+        erp_contrast(ax, t, err, cor, (f"error (n={len(err)})", f"correct (n={len(cor)})"),
+                     f"sub-{s} {site}", "time after feedback (s)")
     fig.tight_layout()
     name = "errp_grand_average.png"
     fig.savefig(out / name, dpi=110)

@@ -138,3 +138,17 @@ def test_bad_input_names_the_parameter():
         check_observed(np.array([True]), 2)
     with pytest.raises(InputError, match="k <= n"):
         RawReward().mean(np.array([3]), np.array([4]))
+
+
+def test_posterior_moments_do_not_depend_on_what_else_is_asked():
+    # a pair's moments are the same bits alone or in a batch with others, so runs that
+    # share the cache in another order (parallel workers, resumes) agree exactly
+    from neurocoach.learn.noisy_rewards import _PosteriorTable
+
+    rng = np.random.default_rng(3)
+    n = rng.integers(1, 400, 900)
+    k = (rng.random(900) * (n + 1)).astype(int)
+    batch = _PosteriorTable(0.1, 0.2, 1.0, 1.0).lookup(n, k)
+    for i in rng.choice(900, 25, replace=False):
+        alone = _PosteriorTable(0.1, 0.2, 1.0, 1.0).lookup(n[i:i + 1], k[i:i + 1])
+        assert alone[0][0] == batch[0][i] and alone[1][0] == batch[1][i]

@@ -194,9 +194,12 @@ class _PosteriorTable:
                 log_post -= log_post.max(axis=1, keepdims=True)
                 w = np.exp(log_post)
                 w /= w.sum(axis=1, keepdims=True)
-                m1 = w @ self.theta
+                # row-wise sums, not a matrix product: BLAS blocks its sums by the batch,
+                # so a pair's value would depend on which other pairs share its batch
+                m1 = (w * self.theta).sum(axis=1)
                 self.mean[nn[:, 0], kk[:, 0]] = m1
-                self.var[nn[:, 0], kk[:, 0]] = np.maximum(w @ self.theta**2 - m1**2, 0.0)
+                self.var[nn[:, 0], kk[:, 0]] = np.maximum(
+                    (w * self.theta**2).sum(axis=1) - m1**2, 0.0)
         return self.mean[n, k], self.var[n, k]
 
 

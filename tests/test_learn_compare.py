@@ -148,3 +148,64 @@ def test_bad_input_is_refused():
                      learner_kind=5)
     with pytest.raises(InputError, match="reward"):
         LearnerSpec("x", lambda n, r: None, reward="bayes")
+
+
+def test_the_binary_channel_decodes_as_decode_outcomes_and_uses_every_trial():
+    from neurocoach.learn.compare import BinaryChannel
+    from neurocoach.learn.noisy_rewards import decode_outcomes
+
+    rng = np.random.default_rng(0)
+    success, u = rng.random(500) < 0.4, rng.random(500)
+    observed, used = BinaryChannel(0.8).decode(success, u)
+    np.testing.assert_array_equal(observed, decode_outcomes(success, u, 0.2, 0.2))
+    assert used.all()
+
+
+def test_a_channel_is_an_accuracy_or_has_the_channel_attributes():
+    from neurocoach.learn.compare import BinaryChannel, as_channel
+
+    assert isinstance(as_channel(0.9), BinaryChannel) and as_channel(0.9).accuracy == 0.9
+    with pytest.raises(InputError, match="drops_trials"):
+        as_channel(type("Half", (), {"name": "x", "accuracy": 0.7, "false_alarm": 0.3,
+                                     "miss": 0.3})())
+
+
+def test_learners_are_chosen_by_name_and_group_on_the_command_line():
+    from neurocoach.cli_learn import parse_channels, parse_learners
+    from neurocoach.experiments.learn_compare import learner_groups
+
+    groups = learner_groups()
+    assert "ppo" in groups["deep"] and "ppo" not in groups["table"]
+    assert set(groups["all"]) == set(groups["table"]) | set(groups["deep"])
+    assert parse_learners("thompson, ppo,thompson") == ("thompson", "ppo")
+    assert parse_learners("deep") == groups["deep"]
+    with pytest.raises(InputError, match="--learners.*'rainbow'"):
+        parse_learners("thompson,rainbow")
+    assert parse_channels("eeg,binary") == ("eeg", "binary")
+    with pytest.raises(InputError, match="--channels"):
+        parse_channels("eeg,fmri")
+
+
+def test_the_goal_is_judged_on_rows_of_100_runs_and_a_shorter_best_row_is_reported_apart():
+    from neurocoach.experiments.learn_compare import goal_check
+
+    def row(name, ratio, runs, family="table"):
+        return {"learner": name, "decoder_accuracy": 0.9, "budget": 50, "oracle_ratio": ratio,
+                "ci95": [ratio - 0.01, ratio + 0.01], "runs": runs, "channel": "binary",
+                "family": family}
+
+    rows = [row("pursuit", 0.91, 100), row("ppo", 0.97, 10, "deep"), row("seed-paper", 0.2, 100),
+            {**row("pursuit", 0.99, 100), "channel": "eeg"}]
+    goal = goal_check(rows)
+    assert (goal["best_learner"], goal["met"], goal["runs"]) == ("pursuit", True, 100)
+    assert goal["best_any_runs"]["learner"] == "ppo" and goal["deep_learners"]["ppo"]["runs"] == 10
+    assert goal_check([row("ppo", 0.97, 10, "deep")])["met"] is False
+
+
+def test_deep_learners_without_the_binary_channel_are_refused():
+    from neurocoach.experiments.learn_compare import CompareConfig
+
+    with pytest.raises(InputError, match="binary channel only"):
+        CompareConfig(learners=("ppo", "thompson"), channels=("eeg",))
+    with pytest.raises(InputError, match="channels"):
+        CompareConfig(channels=("fmri",))

@@ -9,9 +9,15 @@ What they share is the world's randomness, keyed by what happened rather than by
   the junction cells keys each throw by ``(kind, r, s, a, t)`` directly). Two learners
   that throw ``a`` in ``s`` for the ``t``-th time see the same throw and the same decoder
   error, whatever they did before; a learner's choices cannot change what any throw does.
-* The decoder is a binary channel (:func:`~neurocoach.learn.noisy_rewards.decode_outcomes`)
-  fed with that draw, so at every decoder accuracy the same throws are decoded, and a
-  better decoder's errors are a subset of a worse one's.
+* The decoder is a *channel* fed with that draw: the binary channel
+  (:class:`BinaryChannel`, :func:`~neurocoach.learn.noisy_rewards.decode_outcomes`), so at
+  every decoder accuracy the same throws are decoded, and a better decoder's errors are
+  a subset of a worse one's; or any object with the same attributes, such as the
+  simulated EEG and detectors of the closed loop
+  (:class:`neurocoach.experiments.eeg_channel.EEGChannel`), whose ``decode`` may also
+  mark a trial *unused* (seed 000: no ERD/ERS detected, the ErrP is not analysed). An
+  unused trial costs the person's time (it counts in the budget) and teaches nothing:
+  the learner is not updated for that row.
 * A learner's own randomness (exploration, ties) comes from the stream keyed
   ``(learner kind, crc32(learner name), accuracy index, batch)``, independent of the
   world. Runs are processed in batches: one learner object holds the rows
@@ -25,6 +31,13 @@ and the plan is scored by an evaluator that measures the planned throw on fresh 
 (throws no learner ever saw, from their own streams). A run's score is the planned
 throws' mean success over the oracle's (:func:`oracle_ratio`); rows report the mean over
 runs and a 95 % Student-t interval.
+
+Learners that drive their own training loop (Stable-Baselines3 agents,
+:mod:`neurocoach.learn.deep_sb3`) have ``drives_itself = True`` and a method
+``drive(trial, budgets, rng) -> {budget: plan}``; they call ``trial(rows, actions) ->
+(observed, used)`` for their throws, which draws from the same keyed tapes through the
+same channel, so they see exactly the trials a lockstep learner choosing the same
+actions would see. They run after the lockstep learners of a batch.
 
 The module is generic: worlds and evaluators are anything with the methods of
 :class:`TableWorld` and :class:`TableEvaluator`.
@@ -55,8 +68,10 @@ logger = logging.getLogger(__name__)
 __all__ = [
     "TableWorld",
     "TableEvaluator",
+    "BinaryChannel",
     "LearnerSpec",
     "LearnerRun",
+    "as_channel",
     "run_learners",
     "oracle_ratio",
     "mean_and_ci95",
@@ -169,6 +184,63 @@ class _Occurrences:
         return out
 
 
+class BinaryChannel:
+    """The symmetric binary channel of a balanced accuracy: every trial is used.
+
+    Parameters
+    ----------
+    accuracy : float
+        Balanced accuracy in (0.5, 1]; ``e+ = e- = 1 - accuracy``.
+
+    Attributes
+    ----------
+    name : str
+        ``"binary"`` (the rows' ``channel``).
+    accuracy : float
+        The rows' ``decoder_accuracy``.
+    false_alarm, miss : float
+        ``e+`` (a success decoded as a failure) and ``e-`` (a failure decoded as a
+        success), given to the reward models.
+    drops_trials : bool
+        False: :meth:`decode` never marks a trial unused.
+    """
+
+    name = "binary"
+    drops_trials = False
+
+    def __init__(self, accuracy: float) -> None:
+        self.accuracy = check_float("accuracy", accuracy, min_value=0.5, max_value=1.0,
+                                    min_inclusive=False)
+        self.false_alarm, self.miss = channel_rates(self.accuracy)
+
+    def decode(self, success, error_draw) -> tuple[np.ndarray, np.ndarray]:
+        """Decoded outcomes and whether each trial is used, each bool of shape (n,).
+
+        Parameters
+        ----------
+        success : ndarray of bool, shape (n,)
+            True outcomes.
+        error_draw : ndarray of float, shape (n,)
+            The trials' uniform decoder-error draws.
+        """
+        observed = decode_outcomes(success, error_draw, self.false_alarm, self.miss)
+        return observed, np.ones(observed.shape, dtype=bool)
+
+    def __repr__(self) -> str:
+        return f"BinaryChannel(accuracy={self.accuracy:g})"
+
+
+def as_channel(channel):
+    """A channel object from a balanced accuracy (a float) or a channel (returned as is)."""
+    if isinstance(channel, (int, float, np.floating, np.integer)):
+        return BinaryChannel(float(channel))
+    for attr in ("name", "accuracy", "false_alarm", "miss", "drops_trials", "decode"):
+        if not hasattr(channel, attr):
+            raise InputError(f"a channel must be a balanced accuracy or have {attr!r}; "
+                             f"got {channel!r}.")
+    return channel
+
+
 @dataclass(frozen=True)
 class LearnerSpec:
     """A learner of the comparison.
@@ -184,16 +256,22 @@ class LearnerSpec:
         The reward model it is given.
     action_space : str
         ``"grid"`` or ``"junction"``.
+    family : {"table", "deep"}, default "table"
+        ``"deep"``: a Stable-Baselines3 agent (slow: the comparison gives it its own,
+        smaller number of runs).
     """
 
     name: str
     make: Callable[[int, RewardModel], object]
     reward: str = "raw"
     action_space: str = "grid"
+    family: str = "table"
 
     def __post_init__(self) -> None:
         if self.reward not in REWARD_MODELS:
             raise InputError(f"reward must be one of {REWARD_MODELS}; got {self.reward!r}.")
+        if self.family not in ("table", "deep"):
+            raise InputError(f"family must be 'table' or 'deep'; got {self.family!r}.")
 
     @property
     def key(self) -> int:
@@ -209,32 +287,41 @@ class LearnerRun:
     ----------
     spec : LearnerSpec
     accuracy : float
+        The channel's balanced accuracy.
     planned_success : dict of int to ndarray of shape (n_runs, n_states)
         For each budget, the planned throw's measured success in each run and state.
     winning_share : ndarray of shape (max_budget,) or None
         Share of rows whose trial-``t`` action was a winning action.
+    channel : str
+        The channel's name (``"binary"``, ``"eeg"``).
+    used_share : float
+        Share of the trials the channel let the learner learn from (1 for the binary one).
     """
 
     spec: LearnerSpec
     accuracy: float
     planned_success: dict[int, np.ndarray]
     winning_share: np.ndarray | None
+    channel: str = "binary"
+    used_share: float = 1.0
 
 
-def run_learners(entries: Sequence[tuple[LearnerSpec, float, int]], world, evaluator, *,
+def run_learners(entries: Sequence[tuple], world, evaluator, *,
                  batch: int, budgets: Sequence[int], rng_seed: int, learner_kind: int,
                  winning: np.ndarray | None = None) -> list[LearnerRun]:
     """Run learners in lockstep over one batch of runs.
 
     All learners throw trial ``t`` of every row before any throws trial ``t + 1``, so a
     world that flies throws through physics flies them together; the outcomes do not
-    depend on this order (they are keyed by run, state, action and ``t``).
+    depend on this order (they are keyed by run, state, action and ``t``). Learners
+    that drive themselves (``drives_itself``) run after, one at a time.
 
     Parameters
     ----------
-    entries : sequence of (LearnerSpec, float, int)
-        Each learner with the balanced accuracy of its symmetric binary channel (in
-        (0.5, 1]) and that accuracy's index (part of the learner's stream key).
+    entries : sequence of (LearnerSpec, channel, int)
+        Each learner with its decoder channel -- a balanced accuracy in (0.5, 1] (the
+        symmetric :class:`BinaryChannel`) or a channel object -- and the channel's
+        index (part of the learner's stream key).
     world : TableWorld or alike
         ``n_rows``, ``n_states``, ``n_actions`` and ``outcomes(rows, actions, occurrence)``.
     evaluator : callable
@@ -256,33 +343,89 @@ def run_learners(entries: Sequence[tuple[LearnerSpec, float, int]], world, evalu
     budgets = sorted({check_int("budget", b, min_value=1) for b in budgets})
     rows = np.arange(world.n_rows)
     n_runs = world.n_rows // world.n_states
-    active = []
-    for spec, accuracy, index in entries:
-        check_float("accuracy", accuracy, min_value=0.5, max_value=1.0, min_inclusive=False)
-        e_plus, e_minus = channel_rates(accuracy)
-        learner = spec.make(world.n_rows, make_reward_model(spec.reward, e_plus, e_minus))
-        rng = keyed_generator(rng_seed, learner_kind, spec.key, index, batch)
-        share = None if winning is None else np.empty(budgets[-1])
-        active.append((learner, rng, _Occurrences(world.n_rows, world.n_actions),
-                       (e_plus, e_minus), LearnerRun(spec, float(accuracy), {}, share)))
     state = rows % world.n_states
-    for t in range(budgets[-1]):
+    lockstep, driven, records = [], [], []
+    for spec, channel, index in entries:
+        channel = as_channel(channel)
+        learner = spec.make(world.n_rows, make_reward_model(spec.reward, channel.false_alarm,
+                                                            channel.miss))
+        rng = keyed_generator(rng_seed, learner_kind, spec.key, index, batch)
+        share = None if winning is None else np.zeros(budgets[-1])
+        record = LearnerRun(spec, float(channel.accuracy), {}, share, channel.name)
+        records.append(record)
+        item = (learner, rng, _Occurrences(world.n_rows, world.n_actions), channel, record)
+        if getattr(learner, "drives_itself", False):
+            if channel.drops_trials:
+                raise InputError(
+                    f"learner {spec.name!r} drives its own training and cannot leave a trial "
+                    f"out; the {channel.name!r} channel marks trials unused. Use a binary "
+                    "channel for it.")
+            driven.append(item)
+        else:
+            lockstep.append(item)
+    used_count = np.zeros(len(lockstep))
+    for t in range(budgets[-1] if lockstep else 0):
         actions = [np.asarray(learner.select(rows, rng), dtype=np.int64)
-                   for learner, rng, *_ in active]
-        occurrence = [counter.take(rows, a) for (_, _, counter, _, _), a in zip(active, actions)]
-        success, error_draw = world.outcomes(np.tile(rows, len(active)), np.concatenate(actions),
-                                             np.concatenate(occurrence))
-        for i, (learner, rng, _, rates, record) in enumerate(active):
+                   for learner, rng, *_ in lockstep]
+        occurrence = [counter.take(rows, a) for (_, _, counter, _, _), a in zip(lockstep, actions)]
+        success, error_draw = world.outcomes(np.tile(rows, len(lockstep)),
+                                             np.concatenate(actions), np.concatenate(occurrence))
+        for i, (learner, rng, _, channel, record) in enumerate(lockstep):
             part = slice(i * len(rows), (i + 1) * len(rows))
-            observed = decode_outcomes(success[part], error_draw[part], *rates)
-            learner.update(rows, actions[i], observed, rng)
+            observed, used = channel.decode(success[part], error_draw[part])
+            used_count[i] += used.sum()
+            if used.all():
+                learner.update(rows, actions[i], observed, rng)
+            elif used.any():
+                learner.update(rows[used], actions[i][used], observed[used], rng)
             if record.winning_share is not None:
                 record.winning_share[t] = winning[state, actions[i]].mean()
             if t + 1 in budgets:
                 plan = np.asarray(learner.plan(rng), dtype=np.int64)
                 record.planned_success[t + 1] = np.asarray(
                     evaluator(rows, plan), dtype=float).reshape(n_runs, world.n_states)
-    return [record for *_, record in active]
+    for i, (*_, record) in enumerate(lockstep):
+        record.used_share = float(used_count[i] / (world.n_rows * budgets[-1]))
+    for learner, rng, counter, channel, record in driven:
+        plans = learner.drive(_TrialFeed(world, counter, channel, budgets[-1], winning,
+                                         record.winning_share), budgets, rng)
+        for b in budgets:
+            plan = np.asarray(plans[b], dtype=np.int64)
+            record.planned_success[b] = np.asarray(
+                evaluator(rows, plan), dtype=float).reshape(n_runs, world.n_states)
+        if record.winning_share is not None:
+            record.winning_share /= world.n_rows
+    return records
+
+
+class _TrialFeed:
+    """``trial(rows, actions) -> (observed, used)`` for a learner that drives itself.
+
+    Draws throw ``t`` of each (row, action) from the world's keyed tapes and decodes it
+    through the channel, as the lockstep loop does; refuses a row's trial past
+    ``max_trials`` (the largest budget), and adds each trial's winning indicator to
+    ``share[t]`` (the row's trial number), for the Fig. 6 curve.
+    """
+
+    def __init__(self, world, counter: _Occurrences, channel, max_trials: int,
+                 winning: np.ndarray | None, share: np.ndarray | None) -> None:
+        self.world, self.counter, self.channel = world, counter, channel
+        self.max_trials = max_trials
+        self.winning, self.share = winning, share
+        self.trials_per_row = np.zeros(world.n_rows, dtype=np.int64)
+
+    def __call__(self, rows, actions) -> tuple[np.ndarray, np.ndarray]:
+        rows = np.atleast_1d(np.asarray(rows, dtype=np.int64))
+        actions = np.atleast_1d(np.asarray(actions, dtype=np.int64))
+        t = self.trials_per_row[rows]
+        if np.any(t >= self.max_trials):
+            raise RuntimeError(f"a learner asked for more than {self.max_trials} trials in a "
+                               "row (its largest budget).")
+        self.trials_per_row[rows] += 1
+        success, error_draw = self.world.outcomes(rows, actions, self.counter.take(rows, actions))
+        if self.share is not None:
+            np.add.at(self.share, t, self.winning[rows % self.world.n_states, actions])
+        return self.channel.decode(success, error_draw)
 
 
 def oracle_ratio(planned_success, oracle_success) -> np.ndarray:

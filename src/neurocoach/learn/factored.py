@@ -96,6 +96,8 @@ class FactoredAutomaton:
         self.counts_ = np.zeros((self.n_states, self.n_dims, width), dtype=np.int64)
         self.successes_ = np.zeros_like(self.counts_)
         self._dim_index = np.arange(self.n_dims)
+        self._dims = np.asarray(dims, dtype=np.int64)
+        self._last_level = self._dims - 1
         self._radix = np.array([int(np.prod(dims[d + 1:], dtype=object)) for d in range(len(dims))],
                                dtype=np.int64)
 
@@ -107,9 +109,13 @@ class FactoredAutomaton:
     def levels(self, actions) -> np.ndarray:
         """Levels of each dimension of joint actions (n,), shape (n, n_dims)."""
         a = np.atleast_1d(np.asarray(actions, dtype=np.int64))
-        return (a[:, None] // self._radix) % np.asarray(self.dims)
+        return (a[:, None] // self._radix) % self._dims
 
     def _check_states(self, states) -> np.ndarray:
+        s = np.asarray(states)
+        # the common case, one valid state, without the batch checks' reductions
+        if s.shape == (1,) and s.dtype.kind in "iu" and 0 <= s[0] < self.n_states:
+            return s.astype(np.int64, copy=False)
         return check_state_batch(states, self.n_states)
 
     # --------------------------------------------------------------------- API
@@ -119,9 +125,9 @@ class FactoredAutomaton:
         p = self.probabilities_[s]  # (n, D, W)
         cumulative = np.cumsum(p, axis=2)
         u = rng.random(p.shape[:2]) * cumulative[:, :, -1]
-        levels = np.sum(cumulative <= u[:, :, None], axis=2)
-        levels = np.minimum(levels, np.asarray(self.dims) - 1)
-        return self.joint_index(levels)
+        levels = (cumulative <= u[:, :, None]).sum(axis=2)
+        np.minimum(levels, self._last_level, out=levels)
+        return levels @ self._radix
 
     def update(self, states, actions, observed, rng: np.random.Generator | None = None) -> None:
         """Every member of each state learns from the decoded outcome of the joint action."""
@@ -129,22 +135,24 @@ class FactoredAutomaton:
         a = np.atleast_1d(np.asarray(actions))
         if a.shape != s.shape or a.dtype.kind not in "iu":
             raise InputError(f"actions must be {len(s)} ints; got {actions!r}.")
-        if a.min() < 0 or a.max() >= self.n_actions:
+        if (a.min() < 0 or a.max() >= self.n_actions) if len(a) != 1 else not (
+                0 <= a[0] < self.n_actions):
             bad = a[(a < 0) | (a >= self.n_actions)][0]
             raise InputError(f"actions must lie in [0, {self.n_actions - 1}]; got {bad}.")
         obs = check_observed(observed, len(s))
         n, d, w = len(s), self.n_dims, self.probabilities_.shape[2]
-        levels = self.levels(a).ravel()  # (n * D,)
-        member = (np.repeat(s, d) * d + np.tile(self._dim_index, n))  # (n * D,) members
+        levels = ((a[:, None] // self._radix) % self._dims).ravel()  # (n * D,)
+        member = (s[:, None] * d + self._dim_index).ravel()  # (n * D,) members, state-major
         cell = member * w + levels  # each member's chosen level, in the flat arrays
-        self.counts_.reshape(-1)[cell] += 1
+        counts = self.counts_.reshape(-1)
+        successes = self.successes_.reshape(-1)
+        counts[cell] += 1
         obs_members = np.repeat(obs, d)
-        self.successes_.reshape(-1)[cell] += obs_members
+        successes[cell] += obs_members
         p = self.probabilities_.reshape(-1, w)
         if self.scheme == "lri":
             if self.reward.needs_counts:
-                beta = self.reward.rewards(obs_members, self.counts_.reshape(-1)[cell],
-                                           self.successes_.reshape(-1)[cell])
+                beta = self.reward.rewards(obs_members, counts[cell], successes[cell])
             else:
                 beta = self.reward.rewards(obs_members, None, None)
             p[member] = lri_step(p[member], levels, np.asarray(beta, dtype=float), self.rate)

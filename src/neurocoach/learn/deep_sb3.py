@@ -207,6 +207,7 @@ class SB3BanditLearner:
         """
         import torch
         from stable_baselines3.common.callbacks import BaseCallback
+        from stable_baselines3.common.logger import Logger
         from stable_baselines3.common.vec_env import DummyVecEnv
 
         budgets = sorted({check_int("budget", b, min_value=1) for b in budgets})
@@ -221,6 +222,7 @@ class SB3BanditLearner:
                         for s in range(self.n_states)]
                 env = DummyVecEnv(envs)
                 model = self._model(env, seed, budgets[-1])
+                model.set_logger(Logger(None, []))  # SB3's default makes a /tmp/SB3-* dir
                 obs = np.stack([env.envs[s].unwrapped.observe(s) for s in range(self.n_states)])
                 kind = self.algorithm.action
 

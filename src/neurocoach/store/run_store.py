@@ -30,6 +30,7 @@ from __future__ import annotations
 import io
 import json
 import logging
+import os
 import sqlite3
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -289,19 +290,38 @@ def _connect(path: Path) -> sqlite3.Connection:
 
 
 def create(run_dir: Path) -> RunStore:
-    """Create a new store in ``run_dir`` (which must not already hold one)."""
+    """Create a new store in ``run_dir`` (which must not already hold one).
+
+    The store appears whole or not at all: tables and metadata are written to a
+    temporary file that is then linked to :data:`STORE_FILENAME` (a link fails if the
+    name exists), so a process killed while creating it leaves no store that
+    ``--resume`` would refuse as damaged.
+    """
     path = Path(run_dir) / STORE_FILENAME
     if path.exists():
         raise InputError(f"{path} already exists; choose a new --out or use --resume.")
-    db = _connect(path)
-    with db:
-        db.executescript(_SCHEMA)
-        db.executemany(
-            "INSERT INTO meta (key, value) VALUES (?, ?)",
-            [("schema_version", str(SCHEMA_VERSION)), ("neurocoach_version", __version__),
-             ("created_at", _now())],
-        )
-    return RunStore(db, path)
+    tmp = path.with_name(f".{path.name}.creating")
+    tmp.unlink(missing_ok=True)  # left by a process killed while creating
+    db = sqlite3.connect(tmp, isolation_level=None)
+    try:
+        db.executescript("BEGIN;" + _SCHEMA + "COMMIT;")
+        with db:
+            db.execute("BEGIN")
+            db.executemany(
+                "INSERT INTO meta (key, value) VALUES (?, ?)",
+                [("schema_version", str(SCHEMA_VERSION)), ("neurocoach_version", __version__),
+                 ("created_at", _now())],
+            )
+        db.close()
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            raise InputError(f"{path} already exists; choose a new --out or use "
+                             "--resume.") from None
+    finally:
+        db.close()
+        tmp.unlink(missing_ok=True)
+    return RunStore(_connect(path), path)
 
 
 def check_existing(run_dir: Path) -> Path:

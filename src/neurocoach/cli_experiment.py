@@ -161,3 +161,12 @@ def seed001(
     console.print("* = the participant's new learner, picked on worlds drawn from the "
                   "calibration matrix alone")
     console.print(f"Run directory: {directory} ({s1.RESULTS_FILENAME}), {elapsed:.1f} s")
+
+
+def _register_seed002() -> None:
+    from neurocoach.cli_seed002 import seed002
+
+    experiment_app.command("seed002")(seed002)
+
+
+_register_seed002()

@@ -15,7 +15,8 @@ from neurocoach._validate import InputError
 
 RESULTS_FILENAME = "results.json"
 _PACKAGES = ("neurocoach", "numpy", "scipy", "scikit-learn", "mne", "PyWavelets",
-             "gymnasium", "mujoco", "dm-control", "gymnasium-robotics", "matplotlib")
+             "gymnasium", "mujoco", "dm-control", "gymnasium-robotics", "matplotlib",
+             "torch", "stable-baselines3", "sb3-contrib", "mne-lsl")
 
 
 def new_run_dir(out: Path | None, prefix: str, *, resumable: bool = False) -> Path:

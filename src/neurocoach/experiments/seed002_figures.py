@@ -1,0 +1,222 @@
+"""Figures and tables of the seed 002 study (matplotlib, Agg) and a GIF of a policy.
+
+* ``fig3_rewards.png``: training episode return per training step, smoothed over 100
+  episodes (the seed's ``w = 100``), one panel per stage and algorithm, one line per seed
+  (the seed's Fig. 3; its lines are MPI workers).
+* ``fig4_train_success.png`` / ``fig5_test_success.png``: train and test success per
+  evaluation against training episodes, one panel per stage, mean over seeds per
+  algorithm (the seed's Figs. 4 and 5 show DDPG+HER alone).
+* ``table1.csv``: Table I, ours beside the seed's (``seed_*`` columns).
+* ``eeg_accuracy.png``: final test success against the decoder's balanced accuracy.
+* ``policy.gif``: one stage episode of a trained policy through the env's
+  ``rgb_array`` rendering, made in a subprocess with ``MUJOCO_GL=egl`` (MuJoCo picks
+  its GL backend when first imported; GLFW needs a display).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import os
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["write_all", "write_gif"]
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _smooth(y: np.ndarray, w: int) -> np.ndarray:
+    if y.size == 0:
+        return y
+    c = np.concatenate([[0.0], np.cumsum(y)])
+    i = np.arange(y.size)
+    lo = np.maximum(0, i - w + 1)
+    return (c[i + 1] - c[lo]) / (i + 1 - lo)
+
+
+def _plain(results):
+    return [r for r in results if r["spec"]["eeg_model"] is None]
+
+
+def fig3_rewards(path: Path, results: list[dict[str, Any]]) -> None:
+    """The seed's Fig. 3: smoothed training reward per step, stage x algorithm."""
+    plt = _plt()
+    rs = [r for r in _plain(results) if r["spec"]["condition"] == "default:0.1"]
+    stages = sorted({r["spec"]["stage"] for r in rs})
+    algos = list(dict.fromkeys(r["spec"]["algo"] for r in rs))
+    if not rs:
+        return
+    fig, axes = plt.subplots(len(stages), len(algos), figsize=(3.2 * len(algos),
+                                                               2.6 * len(stages)),
+                             squeeze=False, sharey="row")
+    for i, st in enumerate(stages):
+        for j, a in enumerate(algos):
+            ax = axes[i, j]
+            for r in rs:
+                if r["spec"]["stage"] == st and r["spec"]["algo"] == a and r["train_episodes"]:
+                    e = np.asarray(r["train_episodes"], dtype=float)
+                    ax.plot(e[:, 0], _smooth(e[:, 1], 100), lw=1,
+                            label=f"seed {r['spec']['seed_index']}")
+            ax.set_title(f"{a}, stage {st}", fontsize=9)
+            ax.set_xlabel("training step")
+            if j == 0:
+                ax.set_ylabel("episode reward (w=100)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _success_fig(path: Path, results, key: str, label: str) -> None:
+    plt = _plt()
+    rs = [r for r in _plain(results) if r["spec"]["condition"] == "default:0.1"]
+    stages = sorted({r["spec"]["stage"] for r in rs})
+    if not rs:
+        return
+    fig, axes = plt.subplots(1, len(stages), figsize=(4 * len(stages), 3), squeeze=False)
+    for i, st in enumerate(stages):
+        ax = axes[0, i]
+        for a in dict.fromkeys(r["spec"]["algo"] for r in rs):
+            curves = [r["evals"] for r in rs if r["spec"]["stage"] == st
+                      and r["spec"]["algo"] == a]
+            if not curves:
+                continue
+            n = min(len(c) for c in curves)
+            x = np.mean([[c[k]["episodes"] for k in range(n)] for c in curves], axis=0)
+            ys = np.array([[np.nan if c[k][key] is None else c[k][key] for k in range(n)]
+                           for c in curves])
+            seen = np.isfinite(ys).any(axis=0)  # train success is None before any episode
+            ax.plot(x[seen], np.nanmean(ys[:, seen], axis=0), marker=".", lw=1, label=a)
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(f"stage {st}", fontsize=9)
+        ax.set_xlabel("training episodes")
+        ax.set_ylabel(label)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def table1_csv(path: Path, rows: list[dict[str, Any]], reported: dict[str, Any]) -> None:
+    """Table I: our DDPG+HER stage-3 rows beside the seed's."""
+    seed = {r["condition"]: r for r in reported["table_i"]}
+    ours = {r["condition"]: r for r in rows if r["algorithm"] == "ddpg_her"
+            and r["stage"] == 3 and r["eeg_model"] is None}
+    conds = list(seed) + [c for c in ours if c not in seed]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["condition", "ball", "friction", "seeds", "timesteps",
+                    "test_success_mean", "test_success_max",
+                    "test_success_mean_after_convergence", "episodes_to_converge",
+                    "seed_test_success_max", "seed_test_success_mean",
+                    "seed_episodes_to_converge"])
+        for c in conds:
+            o, s = ours.get(c), seed.get(c)
+            w.writerow([c, (o or s)["ball"], (o or s)["friction"],
+                        o["seeds"] if o else "", o["timesteps"] if o else "",
+                        *(f"{o[k]:.4f}" if o else "" for k in
+                          ("test_success_mean", "test_success_max",
+                           "test_success_mean_after_convergence")),
+                        f"{o['episodes_to_converge']:.0f}" if o else "",
+                        *((s["test_success_max"], s["test_success_mean"],
+                           s["episodes_to_converge"]) if s else ("", "", ""))])
+
+
+def eeg_fig(path: Path, eeg_rows: list[dict[str, Any]]) -> None:
+    """Final test success against decoder accuracy, per reward model."""
+    if not eeg_rows:
+        return
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(4.5, 3.2))
+    def se(r):  # binomial standard error of the final test success
+        p = r["test_success_mean"]
+        return float(np.sqrt(p * (1 - p) / max(r["final_test_episodes"], 1)))
+
+    for r in eeg_rows:
+        if r["eeg_model"] is None:  # the same agent on the env's own reward
+            ax.errorbar([1.0], [r["test_success_mean"]], yerr=[se(r)], fmt="*", ms=10,
+                        color="k", label="env reward")
+    for m in ("raw", "surrogate"):
+        rs = sorted((r for r in eeg_rows if r["eeg_model"] == m),
+                    key=lambda r: r["eeg_accuracy"])
+        if rs:
+            ax.errorbar([r["eeg_accuracy"] for r in rs], [r["test_success_mean"] for r in rs],
+                        yerr=[se(r) for r in rs], marker="o", capsize=3, label=m)
+    ax.set_xlabel("decoder balanced accuracy")
+    ax.set_ylabel("test success (true outcome)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_all(directory: Path, results, rows, eeg_rows, reported) -> list[str]:
+    """Write every figure and the Table I CSV into ``directory``; their names."""
+    directory = Path(directory)
+    fig3_rewards(directory / "fig3_rewards.png", results)
+    _success_fig(directory / "fig4_train_success.png", results, "train_success",
+                 "train success")
+    _success_fig(directory / "fig5_test_success.png", results, "test_success", "test success")
+    table1_csv(directory / "table1.csv", rows, reported)
+    eeg_fig(directory / "eeg_accuracy.png", eeg_rows)
+    return sorted(p.name for p in directory.iterdir() if p.suffix in (".png", ".csv"))
+
+
+def _gif_run(results) -> dict[str, Any] | None:
+    """The run to film: a DDPG+HER (else any) run of the highest stage, seed 0 first."""
+    plain = [r for r in _plain(results) if r["spec"]["condition"] == "default:0.1"] or \
+        _plain(results) or list(results)
+    if not plain:
+        return None
+    return sorted(plain, key=lambda r: (-r["spec"]["stage"], r["spec"]["algo"] != "ddpg_her",
+                                        r["spec"]["seed_index"]))[0]
+
+
+def write_gif(directory: Path, results, frames: int = 81, size: int = 200,
+              timeout_s: float = 300.0) -> dict[str, Any]:
+    """Render ``policy.gif`` of a trained policy in a subprocess (``MUJOCO_GL=egl``).
+
+    Returns
+    -------
+    dict
+        ``path`` (or None), ``run_id``, ``reason`` when no GIF was made.
+    """
+    run = _gif_run(results)
+    if run is None:
+        return {"path": None, "reason": "no trained run"}
+    directory = Path(directory)
+    from neurocoach.experiments import seed002_config as cfg
+
+    algo = run["spec"]["algo"]
+    ckpt = directory / "runs" / run["run_id"] / "checkpoint"
+    job = {"algo_class": cfg.ALGORITHMS[algo]["class"], "checkpoint": str(ckpt),
+           "stage": run["spec"]["stage"], "condition": run["spec"]["condition"],
+           "seed": int(run["seeds"]["final_base"]), "frames": frames, "size": size,
+           "out": str(directory / "policy.gif")}
+    env = dict(os.environ, MUJOCO_GL="egl")
+    try:
+        proc = subprocess.run([sys.executable, "-m", "neurocoach.experiments.seed002_gif",
+                               json.dumps(job)], env=env, capture_output=True, text=True,
+                              timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        return {"path": None, "run_id": run["run_id"], "reason": "timed out"}
+    if proc.returncode != 0:
+        tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["?"]
+        logger.warning("GIF not made: %s", tail[0])
+        return {"path": None, "run_id": run["run_id"], "reason": tail[0]}
+    return {"path": "policy.gif", "run_id": run["run_id"], **json.loads(proc.stdout)}

@@ -1,0 +1,368 @@
+"""One training run of the seed 002 study: train, evaluate, checkpoint, resume.
+
+A run is one algorithm on one stage and condition with one seed (and, for the EEG
+study, one decoder). :func:`train_run` trains it in its own directory and writes
+``result.json`` when it ends; a run directory that already holds ``result.json`` is
+skipped, one that holds ``checkpoint/`` continues from it.
+
+Evaluation (:class:`SuccessRecorder`): before training and then every ``eval_freq``
+transitions the policy plays ``n_eval_episodes`` fresh test episodes without any
+exploration (``predict(deterministic=True)``), seeded from the run's evaluation stream
+(evaluation ``k`` plays seeds ``eval_base + k * n_eval_episodes + j``; the stream
+depends on stage, condition and seed index only, so every algorithm meets the same
+episodes). Training episodes' returns and successes are recorded as they end. After
+training, ``n_final_episodes`` more test episodes (the final stream) give the run's
+final test success. An episode succeeds when it terminates with the goal met (the
+env's ``is_success`` on a terminal, not truncated, step).
+
+Checkpoints (every ``checkpoint_freq`` transitions and at the end of training): the
+model, the replay buffer (off-policy algorithms), the observation normaliser and the
+recorder's state, written into ``checkpoint.tmp/`` and then renamed to
+``checkpoint/``, so a run killed at any moment resumes from its last whole
+checkpoint. A resumed run is not bit-identical to an uninterrupted one: torch's and the
+environments' random states are not saved (the environments are reseeded with
+``env seed + steps done``), the steps after the last checkpoint are trained again, and
+the unfinished episode in the buffer is truncated (SB3's ``truncate_last_trajectory``).
+The evaluation and final test streams do not depend on the interruption.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.vec_env import VecNormalize
+
+from neurocoach.experiments import seed002_agents as agents
+from neurocoach.world.precision_ball_env import PrecisionBallEnv
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["RunSpec", "SuccessRecorder", "evaluate_success", "train_run"]
+
+RESULT_FILE = "result.json"
+_CKPT = "checkpoint"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of the study.
+
+    Attributes
+    ----------
+    algo : str
+        A name of :data:`~neurocoach.experiments.seed002_config.ALGORITHMS`.
+    stage : int
+    condition : str
+        ``"ball:friction"``.
+    seed_index : int
+    eeg_model : str or None
+        ``"raw"`` or ``"surrogate"`` for EEG rewards; None for the env's reward.
+    eeg_accuracy : float or None
+        Balanced accuracy of the decoder (symmetric rates ``1 - accuracy``).
+    """
+
+    algo: str
+    stage: int
+    condition: str
+    seed_index: int
+    eeg_model: str | None = None
+    eeg_accuracy: float | None = None
+
+    @property
+    def run_id(self) -> str:
+        """A file-safe name: ``ddpg_her-s3-bocce_0.4-seed0`` (+ ``-eeg_raw_0.80``)."""
+        cond = self.condition.replace(":", "_")
+        eeg = "" if self.eeg_model is None else f"-eeg_{self.eeg_model}_{self.eeg_accuracy:.2f}"
+        return f"{self.algo}-s{self.stage}-{cond}{eeg}-seed{self.seed_index}"
+
+    @property
+    def eval_key(self) -> str:
+        """Key of the evaluation streams: shared by all algorithms of a stage/condition/seed."""
+        return f"s{self.stage}|{self.condition}|seed{self.seed_index}"
+
+
+def stream_seed(rng_seed: int, key: str) -> np.random.SeedSequence:
+    """The run's child ``SeedSequence`` for a named stream (independent of run order)."""
+    import zlib
+
+    return np.random.SeedSequence(int(rng_seed), spawn_key=(zlib.crc32(key.encode()),))
+
+
+def _int_seed(seq: np.random.SeedSequence) -> int:
+    return int(seq.generate_state(1, dtype=np.uint32)[0] // 4)  # room for + offsets
+
+
+def evaluate_success(model, vecnorm: VecNormalize | None, env: PrecisionBallEnv,
+                     seeds) -> tuple[list[bool], list[float]]:
+    """Play one test episode per seed without exploration; successes and returns.
+
+    Parameters
+    ----------
+    model : stable_baselines3 model
+    vecnorm : VecNormalize or None
+        The training normaliser (its statistics normalise the observations).
+    env : PrecisionBallEnv
+        Test environment (the env's own reward: never an EEG wrapper).
+    seeds : iterable of int
+        ``reset(seed=...)`` of each episode.
+    """
+    successes, returns = [], []
+    for s in seeds:
+        obs, _ = env.reset(seed=int(s))
+        total = 0.0
+        while True:
+            o = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
+            action, _ = model.predict(o, deterministic=True)
+            obs, reward, term, trunc, info = env.step(np.clip(action, -1.0, 1.0))
+            total += float(reward)
+            if term or trunc:
+                break
+        successes.append(bool(info["is_success"]) and bool(term))
+        returns.append(total)
+    return successes, returns
+
+
+class SuccessRecorder(BaseCallback):
+    """Records training episodes, evaluates every ``eval_freq`` steps, checkpoints.
+
+    Parameters
+    ----------
+    state : dict
+        The recorder's state (``evals``, ``train_episodes``, counters); kept across a
+        resume.
+    eval_env : PrecisionBallEnv
+    eval_base : int
+        First seed of the evaluation stream.
+    eval_freq, n_eval_episodes, checkpoint_freq : int
+    save : callable
+        ``save(model)`` writes a checkpoint.
+    advance : callable
+        ``advance(n)`` is told of ``n`` new transitions (progress bars).
+    """
+
+    def __init__(self, state: dict[str, Any], eval_env: PrecisionBallEnv, eval_base: int,
+                 eval_freq: int, n_eval_episodes: int, checkpoint_freq: int,
+                 save: Callable[[Any], None], advance: Callable[[int], None]) -> None:
+        super().__init__(verbose=0)
+        self.state = state
+        self.eval_env = eval_env
+        self.eval_base = int(eval_base)
+        self.eval_freq = int(eval_freq)
+        self.n_eval = int(n_eval_episodes)
+        self.checkpoint_freq = int(checkpoint_freq)
+        self._save = save
+        self._advance = advance
+        self._running: np.ndarray | None = None
+        self._last_seen = 0
+
+    def _vecnorm(self) -> VecNormalize | None:
+        return self.model.get_vec_normalize_env()
+
+    def evaluate_now(self) -> None:
+        k = len(self.state["evals"])
+        seeds = range(self.eval_base + k * self.n_eval, self.eval_base + (k + 1) * self.n_eval)
+        succ, rets = evaluate_success(self.model, self._vecnorm(), self.eval_env, seeds)
+        st = self.state
+        recent = st["train_episodes"][st["train_mark"]:]
+        st["train_mark"] = len(st["train_episodes"])
+        st["evals"].append({
+            "timesteps": int(self.num_timesteps), "episodes": len(st["train_episodes"]),
+            "test_success": float(np.mean(succ)), "test_return": float(np.mean(rets)),
+            "train_success": float(np.mean([e[2] for e in recent])) if recent else None,
+            "train_return": float(np.mean([e[1] for e in recent])) if recent else None,
+        })
+        logger.info("eval %d at %d steps: test success %.2f", k, self.num_timesteps,
+                    np.mean(succ))
+
+    def _on_training_start(self) -> None:
+        self._running = np.zeros(self.training_env.num_envs)
+        self._last_seen = int(self.num_timesteps)
+        if not self.state["evals"]:
+            self.evaluate_now()
+
+    def _on_step(self) -> bool:
+        infos = self.locals["infos"]
+        dones = self.locals["dones"]
+        rewards = np.asarray(self.locals["rewards"], dtype=float)
+        vn = self._vecnorm()
+        if vn is not None:
+            rewards = vn.get_original_reward()
+        self._running += rewards
+        for i, done in enumerate(dones):
+            if done:
+                info = infos[i]
+                ok = bool(info.get("is_success", 0.0)) and not info.get("TimeLimit.truncated",
+                                                                        False)
+                self.state["train_episodes"].append(
+                    [int(self.num_timesteps), float(self._running[i]), bool(ok)])
+                self._running[i] = 0.0
+        st = self.state
+        self._advance(int(self.num_timesteps) - self._last_seen)
+        self._last_seen = int(self.num_timesteps)
+        if self.num_timesteps >= st["next_eval"]:
+            self.evaluate_now()
+            st["next_eval"] += self.eval_freq
+        if self.num_timesteps >= st["next_checkpoint"]:
+            st["next_checkpoint"] += self.checkpoint_freq
+            self._save(self.model)
+        return True
+
+
+def _write_json(path: Path, data: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1, sort_keys=True))
+    os.replace(tmp, path)
+
+
+def _save_checkpoint(run_dir: Path, model, state: dict[str, Any], off_policy: bool) -> None:
+    tmp = run_dir / (_CKPT + ".tmp")
+    old = run_dir / (_CKPT + ".old")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir()
+    model.save(tmp / "model.zip")
+    if off_policy:
+        model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        vn.save(str(tmp / "vecnormalize.pkl"))
+    state = dict(state, timesteps=int(model.num_timesteps))
+    _write_json(tmp / "state.json", state)
+    cur = run_dir / _CKPT
+    if cur.exists():
+        if old.exists():
+            shutil.rmtree(old)
+        os.replace(cur, old)
+    os.replace(tmp, cur)
+    if old.exists():
+        shutil.rmtree(old)
+    logger.info("checkpoint of %s at %d steps", run_dir.name, model.num_timesteps)
+
+
+def _find_checkpoint(run_dir: Path) -> Path | None:
+    for name in (_CKPT, _CKPT + ".old"):
+        p = run_dir / name
+        if (p / "state.json").exists() and (p / "model.zip").exists():
+            return p
+    return None
+
+
+def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
+              settings: dict[str, Any], total_timesteps: int, rng_seed: int,
+              eval_freq: int, n_eval_episodes: int, n_final_episodes: int,
+              checkpoint_freq: int, subproc: bool = False,
+              advance: Callable[[int], None] = lambda n: None) -> dict[str, Any]:
+    """Train and evaluate one run; return (and write) its ``result.json``.
+
+    Parameters
+    ----------
+    spec : RunSpec
+    run_dir : Path
+        The run's own directory (created if missing).
+    algo_class, her, settings
+        From :mod:`~neurocoach.experiments.seed002_config`.
+    total_timesteps : int
+        Transitions to train (all envs together).
+    rng_seed : int
+        The study's seed; the run's streams are children keyed by its id.
+    eval_freq, n_eval_episodes, n_final_episodes, checkpoint_freq : int
+    subproc : bool
+        Environments in subprocesses.
+    advance : callable
+        Told of new transitions (progress); a skipped run reports all of its steps.
+
+    Returns
+    -------
+    dict
+        ``spec``, ``timesteps``, ``evals`` (the curve), ``train_episodes`` ([timesteps,
+        return, success] each), ``final_test_success``, ``final_test_successes``,
+        ``final_test_return``, ``wall_s`` (up to the last checkpoint before an
+        interruption plus the time after it), ``resumed_from``.
+    """
+    run_dir = Path(run_dir)
+    done = run_dir / RESULT_FILE
+    if done.exists():
+        advance(total_timesteps)
+        return json.loads(done.read_text())
+    run_dir.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    model_seed = _int_seed(stream_seed(rng_seed, "model|" + spec.run_id))
+    env_seed = _int_seed(stream_seed(rng_seed, "env|" + spec.run_id))
+    eval_base = _int_seed(stream_seed(rng_seed, "eval|" + spec.eval_key))
+    final_base = _int_seed(stream_seed(rng_seed, "final|" + spec.eval_key))
+    eeg = None
+    eeg_seq = None
+    if spec.eeg_model is not None:
+        rate = 1.0 - float(spec.eeg_accuracy)
+        eeg = {"false_alarm": rate, "miss": rate, "reward_model": spec.eeg_model}
+        eeg_seq = stream_seed(rng_seed, "eeg|" + spec.run_id)
+    n_envs = int(settings["n_envs"])
+    off_policy = algo_class != "PPO"
+    ckpt = _find_checkpoint(run_dir)
+    resumed_from = None
+    if ckpt is not None:
+        state = json.loads((ckpt / "state.json").read_text())
+        resumed_from = int(state["timesteps"])
+        env_seed += resumed_from  # fresh episodes after the resume
+    venv = agents.make_vec_env(spec.stage, spec.condition, n_envs, env_seed, eeg=eeg,
+                               eeg_seed=eeg_seq, subproc=subproc)
+    if ckpt is not None:
+        if settings.get("normalize"):
+            venv = VecNormalize.load(str(ckpt / "vecnormalize.pkl"), venv)
+        model = agents.load_model(algo_class, ckpt / "model.zip", venv)
+        if off_policy and (ckpt / "replay_buffer.pkl").exists():
+            model.load_replay_buffer(ckpt / "replay_buffer.pkl")
+        logger.info("%s resumes at %d steps", spec.run_id, model.num_timesteps)
+        advance(int(model.num_timesteps))
+    else:
+        if settings.get("normalize"):
+            venv = VecNormalize(venv, norm_obs=True, norm_reward=False,
+                                clip_obs=float(settings["clip_obs"]),
+                                gamma=float(settings["gamma"]))
+        model = agents.build_model(algo_class, settings, venv, model_seed, total_timesteps,
+                                   her=her, eeg=eeg is not None)
+        state = {"evals": [], "train_episodes": [], "train_mark": 0,
+                 "next_eval": eval_freq, "next_checkpoint": checkpoint_freq}
+    eval_env = PrecisionBallEnv(**agents.env_kwargs(spec.stage, spec.condition))
+    prior_wall = float(state.get("wall_s", 0.0))  # time spent before an interruption
+
+    def save(m, with_buffer: bool = off_policy) -> None:
+        state["wall_s"] = prior_wall + time.perf_counter() - start
+        _save_checkpoint(run_dir, m, state, with_buffer)
+
+    recorder = SuccessRecorder(state, eval_env, eval_base, eval_freq, n_eval_episodes,
+                               checkpoint_freq, save=save, advance=advance)
+    model.set_logger(Logger(None, []))  # SB3's default makes a /tmp/SB3-* dir per run
+    remaining = int(total_timesteps) - int(model.num_timesteps)
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=recorder,
+                    reset_num_timesteps=ckpt is None)
+    if not state["evals"] or state["evals"][-1]["timesteps"] < model.num_timesteps:
+        recorder.evaluate_now()
+    save(model, with_buffer=False)  # the final model (the buffer is no longer needed)
+    seeds = range(final_base, final_base + int(n_final_episodes))
+    succ, rets = evaluate_success(model, model.get_vec_normalize_env(), eval_env, seeds)
+    venv.close()
+    eval_env.close()
+    result = {
+        "spec": asdict(spec), "run_id": spec.run_id, "timesteps": int(model.num_timesteps),
+        "evals": state["evals"], "train_episodes": state["train_episodes"],
+        "final_test_success": float(np.mean(succ)), "final_test_successes": succ,
+        "final_test_return": float(np.mean(rets)), "n_final_episodes": int(n_final_episodes),
+        "wall_s": prior_wall + time.perf_counter() - start, "resumed_from": resumed_from,
+        "seeds": {"model": model_seed, "env": env_seed, "eval_base": eval_base,
+                  "final_base": final_base},
+    }
+    _write_json(done, result)
+    return result

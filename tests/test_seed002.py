@@ -1,0 +1,274 @@
+"""Seed 002's study: settings, exploration, convergence, the command, resume and bad input."""
+
+import json
+import os
+import re
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("sb3_contrib")
+import typer  # noqa: E402
+from typer.testing import CliRunner  # noqa: E402
+
+from neurocoach._validate import InputError  # noqa: E402
+from neurocoach.cli_seed002 import seed002  # noqa: E402
+from neurocoach.experiments import seed002 as s2  # noqa: E402
+from neurocoach.experiments import seed002_config as cfg  # noqa: E402
+from neurocoach.experiments.seed002_agents import (  # noqa: E402
+    BaselinesDDPG,
+    baselines_exploration,
+    build_model,
+    make_vec_env,
+    parse_condition,
+)
+from neurocoach.experiments.seed002_figures import write_gif  # noqa: E402
+from neurocoach.experiments.seed002_reported import SEED002_REPORTED  # noqa: E402
+from neurocoach.experiments.seed002_train import RunSpec, train_run  # noqa: E402
+
+app = typer.Typer()
+app.command()(seed002)
+runner = CliRunner()
+
+TINY = ["--steps", "200", "--algos", "ddpg_her", "--stages", "1", "--no-eeg", "--no-gif"]
+
+
+# -- settings -----------------------------------------------------------------------------
+def test_every_setting_says_where_it_came_from():
+    for name, algo in cfg.ALGORITHMS.items():
+        assert algo["settings"], name
+        for key, (value, source) in algo["settings"].items():
+            assert isinstance(source, str) and len(source) > 10, (name, key)
+    for key, (value, source) in cfg.STUDY.items():
+        assert len(source) > 10, key
+
+
+def test_ddpg_settings_are_baselines_her_defaults():
+    s = cfg.algorithm_settings("ddpg_her", "paper")
+    assert (s["learning_rate"], s["batch_size"], s["buffer_size"]) == (1e-3, 256, 1_000_000)
+    assert s["tau"] == pytest.approx(1 - 0.95) and s["net_arch"] == [256, 256, 256]
+    assert (s["random_eps"], s["noise_eps"], s["action_l2"]) == (0.3, 0.2, 1.0)
+    assert (s["n_sampled_goal"], s["replay_strategy"]) == (4, "future")
+    assert s["gamma"] == pytest.approx(1 - 1 / 80)
+    assert cfg.algorithm_settings("ddpg", "paper")["replay_strategy"] == "none"
+    assert set(cfg.EEG_ALGORITHMS) == {"ppo", "ddpg"}
+
+
+def test_small_size_changes_only_the_documented_settings():
+    for name in cfg.ALGORITHMS:
+        paper = cfg.algorithm_settings(name, "paper")
+        small = cfg.algorithm_settings(name, "small")
+        changed = {k for k in paper if paper[k] != small[k]}
+        assert changed == set(cfg.SMALL_OVERRIDES.get(name, {})), name
+    assert cfg.algorithm_settings("tqc_her", "paper")["net_arch"] == [512, 512, 512]
+
+
+def test_reported_table_i_is_the_seeds():
+    rows = {r["condition"]: r for r in SEED002_REPORTED["table_i"]}
+    assert len(rows) == 8
+    assert rows["boccia:0.4"]["test_success_max"] == pytest.approx(0.927)
+    assert rows["boccia:0.4"]["test_success_mean"] == pytest.approx(0.757)
+    assert rows["bocce:1.0"]["episodes_to_converge"] == 1580
+
+
+# -- exploration --------------------------------------------------------------------------
+def test_exploration_replaces_30_percent_of_actions_by_uniform_ones():
+    rng = np.random.default_rng(0)
+    n = 20_000
+    a = np.full((n, 3), 0.5)
+    out = baselines_exploration(a, rng, random_eps=0.3, noise_eps=0.0)
+    replaced = np.any(out != 0.5, axis=1)
+    sigma = np.sqrt(0.3 * 0.7 / n)
+    assert abs(replaced.mean() - 0.3) < 4 * sigma
+    u = out[replaced]
+    assert abs(u.mean()) < 0.02 and abs(u.var() - 1 / 3) < 0.02  # U(-1, 1)
+    assert np.all(np.abs(out) <= 1.0)
+
+
+def test_exploration_noise_is_clipped_gaussian_of_the_given_std():
+    rng = np.random.default_rng(1)
+    out = baselines_exploration(np.zeros((20_000, 3)), rng, random_eps=0.0, noise_eps=0.2)
+    assert abs(out.std() - 0.2) < 0.005 and abs(out.mean()) < 0.005
+    edge = baselines_exploration(np.ones((5_000, 3)), rng, random_eps=0.0, noise_eps=0.2)
+    assert edge.max() == 1.0 and abs(np.mean(edge == 1.0) - 0.5) < 0.03
+    with pytest.raises(InputError, match="random_eps"):
+        baselines_exploration(np.zeros((2, 3)), rng, random_eps=1.5, noise_eps=0.2)
+
+
+def test_baselines_ddpg_explores_in_training_but_not_at_test():
+    venv = make_vec_env(1, "default:0.1", 2, seed=0)
+    settings = dict(cfg.algorithm_settings("ddpg_her", "paper"), net_arch=[16, 16],
+                    learning_starts=0)
+    model = build_model("BaselinesDDPG", settings, venv, seed=0, total_timesteps=1000, her=True)
+    assert isinstance(model, BaselinesDDPG) and model.clip_return == pytest.approx(80.0)
+    model._last_obs = venv.reset()
+    model.num_timesteps = 10
+    test_a, _ = model.predict(model._last_obs, deterministic=True)
+    again, _ = model.predict(model._last_obs, deterministic=True)
+    assert np.array_equal(test_a, again)
+    explored = np.stack([model._sample_action(0, None, 2)[1] for _ in range(200)])
+    assert np.std(explored - test_a[None]) > 0.1
+    venv.close()
+
+
+def test_eeg_rewards_with_her_are_refused():
+    venv = make_vec_env(1, "default:0.1", 1, seed=0)
+    with pytest.raises(InputError, match="hindsight"):
+        build_model("BaselinesDDPG", cfg.algorithm_settings("ddpg_her", "small"), venv, 0,
+                    1000, her=True, eeg=True)
+    venv.close()
+
+
+# -- convergence --------------------------------------------------------------------------
+def test_convergence_of_a_step_curve_is_where_the_average_settles():
+    curve = [0.0] * 10 + [0.9] * 10
+    c = s2.convergence(curve, window=5, tolerance=0.05)
+    assert c["index"] == 14  # the first 5-wide window of 0.9s
+    assert c["final_level"] == pytest.approx(0.9)
+    assert c["max_after"] == pytest.approx(0.9) and c["mean_after"] == pytest.approx(0.9)
+
+
+def test_convergence_of_a_flat_curve_is_at_once_and_late_swings_delay_it():
+    assert s2.convergence([0.4] * 8)["index"] == 0
+    swing = [0.8] * 10 + [0.2] + [0.8] * 6
+    c = s2.convergence(swing, window=3, tolerance=0.05)
+    assert c["index"] == 13 and c["max_after"] == 0.8
+    with pytest.raises(InputError):
+        s2.convergence([])
+
+
+# -- the plan -----------------------------------------------------------------------------
+def test_small_plan_has_stages_table_and_eeg_runs_without_her():
+    config = s2.Seed002Config.preset("small")
+    specs = s2.plan_runs(config)
+    ids = [s.run_id for s in specs]
+    assert len(ids) == len(set(ids))
+    assert {s.stage for s in specs} == {1, 3}
+    table = [s for s in specs if s.condition in ("boccia:0.4", "bocce:0.4")]
+    assert {(s.algo, s.stage) for s in table} == {("ddpg_her", 3)}
+    eeg = [s for s in specs if s.eeg_model is not None]
+    assert {(s.eeg_model, s.eeg_accuracy) for s in eeg} == {
+        ("raw", 1.0), ("raw", 0.8), ("surrogate", 0.8), ("raw", 0.6), ("surrogate", 0.6)}
+    assert all(s.algo in cfg.EEG_ALGORITHMS for s in eeg)
+
+
+def test_named_conditions_cross_with_algorithms_and_stages():
+    config = s2.Seed002Config.preset("paper", algorithms=["ddpg_her", "tqc_her"], stages=[3],
+                                     conditions=["bocce:0.1"])
+    specs = s2.plan_runs(config)
+    assert sorted(s.run_id for s in specs) == sorted(
+        f"{a}-s3-bocce_0.1-seed{k}" for a in ("ddpg_her", "tqc_her") for k in range(3))
+
+
+def test_parse_condition_refuses_bad_balls_and_frictions():
+    assert parse_condition("bocce:0.4") == ("bocce", 0.4)
+    for bad, match in [("marble:0.1", "ball"), ("bocce:0", r"\(0, 2\]"),
+                       ("bocce:2.5", r"\(0, 2\]"), ("bocce", "ball:friction"),
+                       ("bocce:x", "number")]:
+        with pytest.raises(InputError, match=match):
+            parse_condition(bad)
+
+
+# -- the command --------------------------------------------------------------------------
+@pytest.mark.parametrize("args, match", [
+    (["--size", "huge"], "--size"),
+    (["--algos", "ddpg,foo"], "--algos"),
+    (["--stages", "4"], "--stages"),
+    (["--conditions", "bocce:3"], r"\(0, 2\]"),
+    (["--conditions", "marble:0.4"], "ball"),
+    (["--seed", "-1"], "--seed"),
+    (["--steps", "10"], "--steps"),
+    (["--algos", ","], "--algos"),
+    (["--eeg-accuracies", "1.0,0.4"], "--eeg-accuracies"),
+    (["--eeg-accuracies", "x"], "--eeg-accuracies"),
+])
+def test_bad_input_is_one_input_error_and_creates_nothing(tmp_path, args, match):
+    out = tmp_path / "out"
+    result = runner.invoke(app, args + ["--out", str(out)])
+    assert isinstance(result.exception, InputError)
+    assert re.search(match, str(result.exception))
+    assert not out.exists()
+
+
+def test_out_that_holds_files_is_refused_and_out_with_resume_too(tmp_path):
+    (tmp_path / "x").write_text("keep")
+    result = runner.invoke(app, TINY + ["--out", str(tmp_path)])
+    assert isinstance(result.exception, InputError) and "--resume" in str(result.exception)
+    assert (tmp_path / "x").read_text() == "keep"
+    result = runner.invoke(app, ["--out", str(tmp_path / "a"), "--resume", str(tmp_path)])
+    assert isinstance(result.exception, InputError)
+
+
+def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
+    out = tmp_path / "study"
+    result = runner.invoke(app, TINY + ["--seed", "3", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads((out / "seed002.json").read_text())
+    assert data["rng_seed"] == 3 and data["size"] == "small"
+    assert {"results", "anchors", "config", "versions", "seed_reported", "eeg"} <= set(data)
+    assert data["versions"]["stable-baselines3"] != "not installed"
+    (row,) = data["results"]
+    assert (row["algorithm"], row["stage"], row["condition"]) == ("ddpg_her", 1, "default:0.1")
+    for key in ("test_success_mean", "test_success_max", "test_success_mean_after_convergence"):
+        assert 0.0 <= row[key] <= 1.0
+    assert row["seeds"] == 1 and row["timesteps"] >= 200 and row["final_test_episodes"] == 10
+    assert row["episodes_to_converge"] >= 0
+    (anchor,) = data["anchors"]
+    assert anchor["stage"] == 1 and 0.0 <= anchor["random_success"] <= 1.0
+    assert data["seed_reported"]["best"]["test_success_max"] == 0.927
+    assert "seed_reported" not in json.dumps(data["results"])
+    assert (out / "table1.csv").exists() and (out / "fig5_test_success.png").exists()
+    # a GIF of the trained policy through rgb_array rendering (MuJoCo EGL, subprocess)
+    run_result = json.loads((out / "runs" / row["per_seed"][0]["run_id"] / "result.json")
+                            .read_text())
+    gif = write_gif(out, [run_result], frames=4, size=48)
+    if gif["path"] is None:  # no EGL here: the reason is reported, not hidden
+        assert gif["reason"]
+    else:
+        from PIL import Image
+
+        with Image.open(out / gif["path"]) as im:
+            assert im.size == (48, 48) and im.n_frames >= 2
+    # complete: resuming is refused
+    again = runner.invoke(app, ["--resume", str(out)])
+    assert isinstance(again.exception, InputError) and "complete" in str(again.exception)
+    # interrupted after the run's last checkpoint: the study resumes and skips finished runs
+    run_dir = out / "runs" / row["per_seed"][0]["run_id"]
+    (out / "seed002.json").unlink()
+    stamp = os.stat(run_dir / "result.json").st_mtime_ns
+    again = runner.invoke(app, ["--resume", str(out)])
+    assert again.exit_code == 0, again.output
+    assert os.stat(run_dir / "result.json").st_mtime_ns == stamp  # skipped, not retrained
+    assert json.loads((out / "seed002.json").read_text())["results"][0]["test_success_mean"] \
+        == row["test_success_mean"]
+
+
+def test_a_run_killed_after_a_checkpoint_resumes_from_it(tmp_path):
+    spec = RunSpec("ddpg", 1, "default:0.1", 0)
+    settings = dict(cfg.algorithm_settings("ddpg", "small"), net_arch=[16, 16])
+    kwargs = dict(algo_class="BaselinesDDPG", her=False, settings=settings, rng_seed=0,
+                  total_timesteps=480, eval_freq=160, n_eval_episodes=1, n_final_episodes=2,
+                  checkpoint_freq=160)
+
+    class Killed(Exception):
+        pass
+
+    seen = [0]
+
+    def kill_after_330(n):
+        seen[0] += n
+        if seen[0] > 330:
+            raise Killed
+
+    with pytest.raises(Killed):
+        train_run(spec, tmp_path / spec.run_id, advance=kill_after_330, **kwargs)
+    assert not (tmp_path / spec.run_id / "result.json").exists()
+    state = json.loads((tmp_path / spec.run_id / "checkpoint" / "state.json").read_text())
+    assert state["timesteps"] == 320
+    result = train_run(spec, tmp_path / spec.run_id, **kwargs)
+    assert result["resumed_from"] == 320 and result["timesteps"] == 480
+    assert result["wall_s"] > state["wall_s"] > 0  # time before the kill is counted
+    assert [e["timesteps"] for e in result["evals"]] == [0, 160, 320, 480]
+    again = train_run(spec, tmp_path / spec.run_id, **kwargs)  # finished: read, not rerun
+    assert again == result

@@ -4,7 +4,6 @@ the Kaggle NER 2015 challenge, built here in small synthetic files."""
 
 from __future__ import annotations
 
-import struct
 from pathlib import Path
 
 import mne
@@ -25,6 +24,7 @@ from neurocoach.eeg.io import (
 )
 from neurocoach.eeg.simulate import raw_to_trials
 from neurocoach.eeg.simulate_seed001 import seed001_epochs
+from xdf_files import marker_stream, numeric_stream, write_xdf
 
 
 @pytest.fixture(scope="module")
@@ -83,37 +83,15 @@ def test_plain_directory_of_mne_files(tmp_path, seed001_recs):
 # --------------------------------------------------------------------------- XDF
 
 
-def _chunk(tag: int, content: bytes) -> bytes:
-    body = struct.pack("<H", tag) + content
-    return struct.pack("<B", 4) + struct.pack("<I", len(body)) + body
-
-
 def _write_xdf(path: Path, eeg: np.ndarray, fs: float, markers: list[tuple[float, str]],
                t0: float = 100.0) -> None:
-    """A minimal XDF 1.0 writer (spec: github.com/sccn/xdf/wiki/Specifications)."""
-    n_ch, n = eeg.shape
+    """EEG (microvolts, n_channels x n) at ``fs`` and string markers, clock from ``t0``."""
     labels = "".join(f"<channel><label>C{i}</label><unit>microvolts</unit></channel>"
-                     for i in range(n_ch))
-    h_eeg = (f"<?xml version='1.0'?><info><name>amp</name><type>EEG</type>"
-             f"<channel_count>{n_ch}</channel_count><nominal_srate>{fs}</nominal_srate>"
-             f"<channel_format>double64</channel_format><created_at>0</created_at>"
-             f"<desc><channels>{labels}</channels></desc></info>").encode()
-    h_mrk = ("<?xml version='1.0'?><info><name>events</name><type>Markers</type>"
-             "<channel_count>1</channel_count><nominal_srate>0</nominal_srate>"
-             "<channel_format>string</channel_format><created_at>0</created_at>"
-             "</info>").encode()
-    out = b"XDF:" + _chunk(1, b"<?xml version='1.0'?><info><version>1.0</version></info>")
-    out += _chunk(2, struct.pack("<I", 1) + h_eeg) + _chunk(2, struct.pack("<I", 2) + h_mrk)
-    samples = b""
-    for k in range(n):
-        samples += b"\x08" + struct.pack("<d", t0 + k / fs) + eeg[:, k].astype("<f8").tobytes()
-    out += _chunk(3, struct.pack("<I", 1) + b"\x04" + struct.pack("<I", n) + samples)
-    ms = b""
-    for t, label in markers:
-        enc = label.encode()
-        ms += b"\x08" + struct.pack("<d", t0 + t) + b"\x01" + struct.pack("<B", len(enc)) + enc
-    out += _chunk(3, struct.pack("<I", 2) + b"\x04" + struct.pack("<I", len(markers)) + ms)
-    path.write_bytes(out)
+                     for i in range(eeg.shape[0]))
+    write_xdf(path, [
+        numeric_stream("amp", "EEG", t0 + np.arange(eeg.shape[1]) / fs, eeg.T, fs,
+                       f"<desc><channels>{labels}</channels></desc>"),
+        marker_stream([t0 + t for t, _ in markers], [m for _, m in markers])])
 
 
 def test_xdf_eeg_and_markers(tmp_path):

@@ -4,7 +4,6 @@ the joint motion on an arm."""
 
 from __future__ import annotations
 
-import struct
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,7 @@ from neurocoach.bci.motion_capture import (
 from neurocoach.people.arm import HumanArm
 from neurocoach.people.throwers import ExpertThrower
 from neurocoach.world.ring_throw import draw_configurations
+from xdf_files import marker_stream, numeric_stream, write_xdf
 
 FPS = 120.0  # a motion-capture rate; a Kinect's 30 Hz doubles the velocity error
 
@@ -84,40 +84,14 @@ def test_joint_motion_and_ball_release_on_the_arm(tmp_path, swings):
 # ------------------------------------------------------------------------------ XDF
 
 
-def _chunk(tag: int, content: bytes) -> bytes:
-    body = struct.pack("<H", tag) + content
-    return struct.pack("<B", 4) + struct.pack("<I", len(body)) + body
-
-
-def _write_xdf(path: Path, t: np.ndarray, xyz: np.ndarray, releases: list[float]) -> None:
-    """XDF 1.0 with a 9-channel MoCap stream and a marker stream (spec:
-    github.com/sccn/xdf/wiki/Specifications)."""
-    h_mocap = (f"<?xml version='1.0'?><info><name>kinect</name><type>MoCap</type>"
-               f"<channel_count>9</channel_count><nominal_srate>{FPS}</nominal_srate>"
-               f"<channel_format>double64</channel_format><created_at>0</created_at>"
-               f"</info>").encode()
-    h_mrk = ("<?xml version='1.0'?><info><name>events</name><type>Markers</type>"
-             "<channel_count>1</channel_count><nominal_srate>0</nominal_srate>"
-             "<channel_format>string</channel_format><created_at>0</created_at>"
-             "</info>").encode()
-    out = b"XDF:" + _chunk(1, b"<?xml version='1.0'?><info><version>1.0</version></info>")
-    out += _chunk(2, struct.pack("<I", 1) + h_mocap) + _chunk(2, struct.pack("<I", 2) + h_mrk)
-    samples = b"".join(b"\x08" + struct.pack("<d", tk) + row.astype("<f8").tobytes()
-                       for tk, row in zip(t, xyz, strict=True))
-    out += _chunk(3, struct.pack("<I", 1) + b"\x04" + struct.pack("<I", len(t)) + samples)
-    ms = b"".join(b"\x08" + struct.pack("<d", r) + b"\x01" + struct.pack("<B", 7) + b"release"
-                  for r in releases)
-    out += _chunk(3, struct.pack("<I", 2) + b"\x04" + struct.pack("<I", len(releases)) + ms)
-    path.write_bytes(out)
-
-
 def test_xdf_stream_and_markers_give_what_the_csv_gives(tmp_path, swings):
     arm, throw, t = swings
     frames = [_frames(arm, throw.q[i], throw.qdot[i], t) for i in range(2)]
     times = np.r_[100.0 + t, 105.0 + t]
     # the release marker falls between the release frame and the next one
-    _write_xdf(tmp_path / "session.xdf", times, np.concatenate(frames),
-               [100.0 + 0.3 / FPS, 105.0 + 0.3 / FPS])
+    write_xdf(tmp_path / "session.xdf", [
+        numeric_stream("kinect", "MoCap", times, np.concatenate(frames), FPS),
+        marker_stream([100.0 + 0.3 / FPS, 105.0 + 0.3 / FPS], ["release"] * 2)])
     got = read_throws_xdf(tmp_path / "session.xdf")
     _write_csv(tmp_path / "throws.csv", arm, throw, t)
     ref = read_throws_csv(tmp_path / "throws.csv")

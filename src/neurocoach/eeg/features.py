@@ -265,27 +265,30 @@ def aar_kalman(y: np.ndarray, order: int = 7, update_coefficient: float = 0.0085
     y = y - y.mean(axis=1, keepdims=True)
     sd = y.std(axis=1, keepdims=True)
     y = np.divide(y, sd, out=np.zeros_like(y), where=sd > 0)
-    # lagged regressors: lags[:, t, k] = y[:, t-1-k] (zero before the start)
+    # lagged regressors, time-major so that each step reads and writes contiguous
+    # memory: lags[t, :, k] = y[:, t-1-k] (zero before the start)
     padded = np.concatenate([np.zeros((n, p)), y], axis=1)
-    lags = np.lib.stride_tricks.sliding_window_view(padded, p, axis=1)[:, :T, ::-1]
+    lags = np.ascontiguousarray(
+        np.lib.stride_tricks.sliding_window_view(padded, p, axis=1)[:, :T, ::-1]
+        .transpose(1, 0, 2))
+    y_t = np.ascontiguousarray(y.T)
     a = np.zeros((n, p))
     A = np.broadcast_to(np.eye(p), (n, p, p)).copy()
+    diagonal = A.reshape(n, p * p)[:, :: p + 1]  # a view: writes go to A's diagonal
     V = np.ones(n)
-    eye = np.eye(p)
-    out = np.empty((n, T, p))
+    out = np.empty((T, n, p))
     for t in range(T):
-        Y = lags[:, t, :]
-        e = y[:, t] - np.einsum("nk,nk->n", a, Y)
+        Y = lags[t]
+        e = y_t[t] - np.einsum("nk,nk->n", a, Y)
         AY = np.einsum("nij,nj->ni", A, Y)
-        V = (1.0 - uc) * V + uc * e * e
-        Q = np.einsum("nk,nk->n", Y, AY) + V
-        k = AY / Q[:, None]
-        a = a + k * e[:, None]
-        A = A - k[:, :, None] * AY[:, None, :]
-        tr = np.trace(A, axis1=1, axis2=2)
-        A = A + (uc / p) * tr[:, None, None] * eye
-        out[:, t, :] = a
-    return out
+        V *= 1.0 - uc
+        V += uc * e * e
+        k = AY / (np.einsum("nk,nk->n", Y, AY) + V)[:, None]
+        a += k * e[:, None]
+        A -= k[:, :, None] * AY[:, None, :]
+        diagonal += (uc / p) * diagonal.sum(axis=1)[:, None]  # A += (UC/p) tr(A) I
+        out[t] = a
+    return out.transpose(1, 0, 2)
 
 
 class AARFeatures(TransformerMixin, BaseEstimator):

@@ -70,15 +70,22 @@ def test_csv_release_state_is_the_last_two_frames(tmp_path, swings):
 
 
 def test_joint_motion_and_ball_release_on_the_arm(tmp_path, swings):
+    # started from the true wrist angle, which three junctions cannot measure (see
+    # throw_parameters' notes); the other four joints are recovered from the frames
     arm, throw, t = swings
     _write_csv(tmp_path / "throws.csv", arm, throw, t)
-    params = throw_parameters(read_throws_csv(tmp_path / "throws.csv"), arm, throw.q)
-    for i, p in enumerate(params):
+    recorded = read_throws_csv(tmp_path / "throws.csv")
+    start = throw.q + np.array([0.2, -0.2, 0.2, -0.2, 0.0])
+    for i, p in enumerate(throw_parameters(recorded, arm, start)):
         np.testing.assert_allclose(p.q, throw.q[i], atol=1e-4)
         np.testing.assert_allclose(p.release_position_m, throw.release_position_m[i],
                                    atol=1e-4)
         v = throw.release_velocity_mps[i]
         assert np.linalg.norm(p.release_velocity_mps - v) < 0.05 * np.linalg.norm(v)
+    unseen = throw_parameters(recorded, arm, throw.q + np.array([0, 0, 0, 0, 0.1]))
+    for i, p in enumerate(unseen):  # the wrist keeps its start: 0.1 rad off
+        np.testing.assert_allclose(p.q[:4], throw.q[i, :4], atol=1e-4)
+        assert p.q[4] - throw.q[i, 4] == pytest.approx(0.1, abs=1e-6)
 
 
 # ------------------------------------------------------------------------------ XDF

@@ -197,7 +197,15 @@ def throw_parameters(throws: list[RecordedThrow], arm: HumanArm | None = None,
     arm : HumanArm, optional
         The arm that performs them (default: the 1.75 m default person).
     q_start : ndarray, shape (5,) or (n, 5), optional
-        Initial posture for the fit (default: the arm's zero posture).
+        Initial posture for the fit (default: the middle of each joint's range).
+
+    Notes
+    -----
+    The wrist flexion (joint 5) moves only the palm, which the three junctions do not
+    see, so the fit cannot measure it: it keeps its ``q_start`` value and its velocity
+    comes out as the least-squares choice. The ball's release (the palm) is off by the
+    hand's length times that angle's error: about 8 mm for 5 degrees. This is a limit
+    of the seed's three-junction measurement, not of the fit.
 
     Returns
     -------
@@ -212,7 +220,8 @@ def throw_parameters(throws: list[RecordedThrow], arm: HumanArm | None = None,
         raise InputError("no throws given.")
     arm = arm or HumanArm()
     vectors = np.stack([t.action_vector for t in throws])
-    q0 = np.zeros(5) if q_start is None else np.asarray(q_start, dtype=float)
+    q0 = (arm.joint_limits_rad().mean(axis=1) if q_start is None
+          else np.asarray(q_start, dtype=float))
     q0 = np.broadcast_to(q0, (len(throws), 5)).copy()
     q, qdot = joints_from_junctions(arm, vectors, q0)
     position, velocity = arm.release(q, qdot)

@@ -289,6 +289,17 @@ def _prepare_seed001(raw):
     return x
 
 
+def check_like_first(source: str, sfreq_hz: float, channels: list[str],
+                     first_sfreq_hz: float, first_channels: list[str]) -> None:
+    """Refuse a recording whose rate or channels differ from the dataset's first one."""
+    if sfreq_hz != first_sfreq_hz:
+        raise InputError(f"{source} is at {sfreq_hz:g} Hz, the first recording at "
+                         f"{first_sfreq_hz:g} Hz; resample the recordings to one rate.")
+    if channels != first_channels:
+        raise InputError(f"{source} has channels {channels}; the first recording had "
+                         f"{first_channels}: give recordings with one channel set.")
+
+
 def _seed001_epochs(recordings):
     import mne
 
@@ -305,13 +316,8 @@ def _seed001_epochs(recordings):
         names = [raw.ch_names[i] for i in mne.pick_types(raw.info, eeg=True)]
         if chans is None:
             chans, sfreq = names, raw.info["sfreq"]
-        elif raw.info["sfreq"] != sfreq:
-            raise InputError(f"recording sub-{rec.subject} ses-{rec.session} is at "
-                             f"{raw.info['sfreq']:g} Hz, the first at {sfreq:g} Hz; resample "
-                             "the recordings to one rate.")
-        elif names != chans:
-            raise InputError(f"recording sub-{rec.subject} ses-{rec.session} has channels "
-                             f"{names}; the first recording had {chans}.")
+        check_like_first(f"recording sub-{rec.subject} ses-{rec.session}",
+                         raw.info["sfreq"], names, sfreq, chans)
         Xs.append(X)
         ys.append(y)
         subj += [rec.subject] * len(y)

@@ -134,6 +134,8 @@ def _check_classes(y: np.ndarray, label: str) -> None:
 
 
 def _load(recordings) -> tuple:
+    from neurocoach.experiments.decode_benchmark import check_like_first
+
     Xs, ys, subj = [], [], []
     names = proxies = None
     sfreq = None
@@ -143,12 +145,7 @@ def _load(recordings) -> tuple:
         X, y, ch, n_eeg, px = errp_epochs(raw, source)
         if names is None:
             names, proxies, sfreq = ch, px, raw.info["sfreq"]
-        elif raw.info["sfreq"] != sfreq:
-            raise InputError(f"{source} is at {raw.info['sfreq']:g} Hz, the first recording "
-                             f"at {sfreq:g} Hz; resample the recordings to one rate.")
-        elif ch != names:
-            raise InputError(f"{source} has channels {ch[:5]}...; the first recording had "
-                             f"{names[:5]}...: give recordings with one channel set.")
+        check_like_first(source, raw.info["sfreq"], ch, sfreq, names)
         Xs.append(X)
         ys.append(y)
         subj += [rec.subject] * len(y)

@@ -31,11 +31,8 @@ import numpy as np
 
 from neurocoach._validate import InputError
 from neurocoach.people.arm import HumanArm
-from neurocoach.people.throwers import Trainee
 from neurocoach.robot.imitation import retarget
 from neurocoach.robot.jaco import throw_to_joints
-from neurocoach.store.run_store import Trial
-from neurocoach.world.ring_throw import N_STATES, simulate_throws
 
 __all__ = ["coach_with_jaco"]
 
@@ -45,6 +42,9 @@ logger = logging.getLogger(__name__)
 def coach_with_jaco(teach_cfg, panel, plan: np.ndarray, library, scene, store, run_id: int,
                     rng_seed: int, noisy: Callable, advance: Callable[[int], None]) -> int:
     """Run the coaching sessions with the Jaco as the robot coach; returns throws made.
+
+    The sessions are the closed loop's (:func:`neurocoach.experiments.seed000.coach`);
+    only what the robot shows is the Jaco's.
 
     Parameters
     ----------
@@ -68,56 +68,28 @@ def coach_with_jaco(teach_cfg, panel, plan: np.ndarray, library, scene, store, r
     """
     from neurocoach.experiments import seed000 as s0
 
-    n = teach_cfg.coaching_throws_per_session
     arm = HumanArm()  # the robot-coached child imitates on the demonstrator's body size
     jaco_throws = 0
-    for child in range(teach_cfg.n_trainees):
-        order = s0.stream(rng_seed, s0.COACHING_PHASE, child, 0).permutation(N_STATES)
-        trainer = panel.experts[child % teach_cfg.n_experts]
-        for session_index, state in enumerate(order):
-            state = int(state)
-            for condition, code in (("robot", 1), ("human", 2)):
-                rng = s0.stream(rng_seed, s0.COACHING_PHASE, child, code, state)
-                box = s0.session_configuration(rng, state, n)
-                session_id, completed = store.session(
-                    run_id, f"coaching-{condition}", f"child-{child}", state,
-                    {"session_index": session_index, "coach": "jaco" if code == 1 else
-                     "human"})
-                if completed:
-                    advance(n)
-                    continue
-                results: list[tuple[bool, float | None]] = [(False, None)] * n
-                if condition == "human":
-                    demo = trainer.throw(box, rng)
-                    imitation = Trainee(arm=trainer.arm).imitate(demo.q, demo.qdot,
-                                                                  session_index, rng)
-                elif plan[state] >= 0:
-                    mean = library.throw_for(state, int(plan[state]))
-                    pan = float(box.pan_rad[0])
-                    try:
-                        jt = throw_to_joints(mean, pan)
-                    except InputError:
-                        imitation = None  # the robot cannot show this throw
-                    else:
-                        q, qdot = noisy(jt.q, jt.qdot, n, rng)
-                        shown = scene.throw(q, qdot, box)
-                        jaco_throws += n
-                        start = np.repeat(mean.rotated(pan).q[None], n, axis=0)
-                        hq, hqdot = retarget(arm, start, shown.release_position_m,
-                                             shown.release_velocity_mps)
-                        imitation = Trainee(arm=arm).imitate(hq, hqdot, session_index, rng)
-                else:
-                    imitation = None
-                if imitation is not None:
-                    out = simulate_throws(imitation.release_position_m,
-                                          imitation.release_velocity_mps, box)
-                    results = list(zip(out.success.tolist(), out.miss_radial_m.tolist()))
-                for t in range(len(store.trials(session_id)), n):
-                    success, miss = results[t]
-                    store.add_trial(Trial(session_id, t, state, None, bool(success), miss,
-                                          None, None, None, None, {}))
-                store.complete_session(session_id)
-                advance(n)
+
+    def jaco_shows(state: int, box, rng: np.random.Generator):
+        nonlocal jaco_throws
+        if plan[state] < 0:
+            return None
+        mean = library.throw_for(state, int(plan[state]))
+        pan = float(box.pan_rad[0])
+        try:
+            jt = throw_to_joints(mean, pan)
+        except InputError:
+            return None  # the robot cannot show this throw
+        n = len(box.pan_rad)
+        q, qdot = noisy(jt.q, jt.qdot, n, rng)
+        shown = scene.throw(q, qdot, box)
+        jaco_throws += n
+        start = np.repeat(mean.rotated(pan).q[None], n, axis=0)
+        return retarget(arm, start, shown.release_position_m, shown.release_velocity_mps)
+
+    s0.coach(teach_cfg, panel, plan, library, store, run_id, rng_seed, advance,
+             robot_shows=jaco_shows)
     logger.info("coaching: %d children, %d Jaco demonstrations", teach_cfg.n_trainees,
                 jaco_throws)
     return jaco_throws

@@ -412,8 +412,23 @@ def robot_test(
 def coach(
     config: Seed000Config, panel: Panel, plan: np.ndarray, library: ThrowLibrary,
     store: RunStore, run_id: int, rng_seed: int, advance: Callable[[int], None],
+    *, robot_shows: Callable | None = None,
 ) -> None:
-    """Children imitate the robot's planned throw and a human expert's own throws."""
+    """Children imitate the robot's planned throw and a human expert's own throws.
+
+    ``robot_shows(state, box, rng) -> (q, qdot)`` or None gives the robot's shown
+    throws as joint motion on the robot-coached child's arm (shapes (n, 5)), or None
+    when the robot shows nothing; default: the closed loop's human-arm robot repeating
+    the planned cell (:func:`robot_demonstration`). The human-coached sessions do not
+    depend on it.
+    """
+    if robot_shows is None:
+        def robot_shows(state: int, box: RingConfiguration, rng: np.random.Generator):
+            if plan[state] < 0:
+                return None
+            demo = robot_demonstration(library.throw_for(state, int(plan[state])), box, rng)
+            return demo.q, demo.qdot
+
     n = config.coaching_throws_per_session
     for child in range(config.n_trainees):
         order = stream(rng_seed, _COACHING, child, 0).permutation(N_STATES)
@@ -430,19 +445,19 @@ def coach(
                     advance(n)
                     continue
                 if condition == "robot":
-                    demo = None if plan[state] < 0 else robot_demonstration(
-                        library.throw_for(int(state), int(plan[state])), box, rng)
+                    shown = robot_shows(int(state), box, rng)
                     demonstrator_arm = ROBOT_ARM
                 else:
                     demo = trainer.throw(box, rng)
+                    shown = demo.q, demo.qdot
                     demonstrator_arm = trainer.arm
-                if demo is None:
+                if shown is None:
                     results = [(False, None)] * n
                 else:
                     # a child scales the shown movement to its own body, which we do not
                     # model: it imitates the joint motion on an arm of the demonstrator's size
                     trainee = Trainee(arm=demonstrator_arm)
-                    imitation = trainee.imitate(demo.q, demo.qdot, session_index, rng)
+                    imitation = trainee.imitate(*shown, session_index, rng)
                     out = simulate_throws(imitation.release_position_m,
                                           imitation.release_velocity_mps, box)
                     results = list(zip(out.success.tolist(), out.miss_radial_m.tolist()))

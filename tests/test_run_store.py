@@ -94,3 +94,15 @@ def test_a_directory_without_a_store_is_not_a_run(tmp_path):
         run_store.open_existing(tmp_path)
     with pytest.raises(InputError, match="no such directory"):
         run_store.open_existing(tmp_path / "missing")
+
+
+def test_a_store_is_created_with_its_run_in_one_step(tmp_path):
+    # a process killed while creating leaves only a hidden temporary, never a store
+    # without its run; the next creation replaces the temporary
+    (tmp_path / f".{run_store.STORE_FILENAME}.creating").write_bytes(b"half")
+    store = run_store.create(tmp_path, ("seed000", {"a": 1}, 7))
+    with store:
+        assert store.run()["rng_seed"] == 7 and store.run()["config"] == {"a": 1}
+    assert sorted(p.name for p in tmp_path.iterdir() if not p.name.endswith(("-wal", "-shm"))) \
+        == [run_store.STORE_FILENAME]
+    assert run_store.check_existing(tmp_path).name == run_store.STORE_FILENAME

@@ -237,9 +237,9 @@ def run(
         on_total(N_STATES * teach_cfg.n_experts * teach_cfg.throws_per_session
                  + len(config.states) * config.throws_per_state
                  + 2 * N_STATES * teach_cfg.n_trainees * teach_cfg.coaching_throws_per_session)
-    store = run_store.create(run_dir)
+    store = run_store.create(run_dir, (KIND, config.to_dict(), rng_seed))
     with store:
-        run_id = store.add_run(KIND, config.to_dict(), rng_seed)
+        run_id = int(store.run()["run_id"])
         logger.info("robot evaluate %s: teaching the SAPM (closed loop)", run_dir)
         panel = s0.make_panel(teach_cfg, rng_seed)
         calibration = s0.calibrate(teach_cfg, panel, rng_seed)

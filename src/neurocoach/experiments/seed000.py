@@ -532,8 +532,8 @@ def run(
         config = config or Seed000Config.preset("small")
         rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
         run_dir = rd.new_run_dir(run_dir, KIND, resumable=True)
-        store = run_store.create(run_dir)
-        run_id = store.add_run(KIND, config.to_dict(), rng_seed)
+        store = run_store.create(run_dir, (KIND, config.to_dict(), rng_seed))
+        run_id = int(store.run()["run_id"])
     if on_total:
         on_total(total_trials(config))
     with store:

@@ -48,6 +48,8 @@ logger = logging.getLogger(__name__)
 SCHEMA_VERSION = 1
 STORE_FILENAME = "run.sqlite"
 
+_INSERT_RUN = ("INSERT INTO runs (kind, config_json, rng_seed, status, created_at) "
+               "VALUES (?, ?, ?, 'running', ?)")
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE runs (
@@ -126,10 +128,7 @@ class RunStore:
     def add_run(self, kind: str, config: dict[str, Any], rng_seed: int) -> int:
         with self._db:
             cur = self._db.execute(
-                "INSERT INTO runs (kind, config_json, rng_seed, status, created_at) "
-                "VALUES (?, ?, ?, 'running', ?)",
-                (kind, json.dumps(config, sort_keys=True), int(rng_seed), _now()),
-            )
+                _INSERT_RUN, (kind, json.dumps(config, sort_keys=True), int(rng_seed), _now()))
         return int(cur.lastrowid)
 
     def run(self) -> dict[str, Any]:
@@ -289,13 +288,14 @@ def _connect(path: Path) -> sqlite3.Connection:
     return db
 
 
-def create(run_dir: Path) -> RunStore:
+def create(run_dir: Path, run: tuple[str, dict[str, Any], int] | None = None) -> RunStore:
     """Create a new store in ``run_dir`` (which must not already hold one).
 
-    The store appears whole or not at all: tables and metadata are written to a
-    temporary file that is then linked to :data:`STORE_FILENAME` (a link fails if the
-    name exists), so a process killed while creating it leaves no store that
-    ``--resume`` would refuse as damaged.
+    The store appears whole or not at all: tables, metadata and the run given as
+    ``run = (kind, config, rng_seed)`` are written to a temporary file that is then
+    linked to :data:`STORE_FILENAME` (a link fails if the name exists), so a process
+    killed while creating it leaves no store that ``--resume`` would refuse (no schema,
+    or no run). The run's id is ``store.run()["run_id"]``.
     """
     path = Path(run_dir) / STORE_FILENAME
     if path.exists():
@@ -312,6 +312,10 @@ def create(run_dir: Path) -> RunStore:
                 [("schema_version", str(SCHEMA_VERSION)), ("neurocoach_version", __version__),
                  ("created_at", _now())],
             )
+            if run is not None:
+                kind, config, rng_seed = run
+                db.execute(_INSERT_RUN, (kind, json.dumps(config, sort_keys=True),
+                                         int(rng_seed), _now()))
         db.close()
         try:
             os.link(tmp, path)

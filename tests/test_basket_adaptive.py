@@ -114,3 +114,15 @@ def test_worlds_selection_prefers_the_learner_that_uses_the_signal():
     assert scores["adaptive"]["success_share"] > scores["blind"]["success_share"] + 0.2
     with pytest.raises(InputError):
         select_by_worlds(CAL, [], 10, np.random.default_rng(0))
+
+
+def test_the_null_reading_is_what_keeps_fixed_rows_from_committing_on_noise():
+    def noise(actions, rng):
+        return rng.integers(5, size=actions.shape[0])
+    fixed = AdaptiveConfig(concentrations=(1e5,))
+    guarded = run_target_adaptive(noise, 200, CAL, fixed, np.random.default_rng(2))
+    assert (guarded.committed_basket >= 0).mean() < 0.05
+    bare = run_target_adaptive(noise, 200, CAL, AdaptiveConfig(concentrations=(1e5,),
+                                                               null_reading=False),
+                               np.random.default_rng(2))
+    assert (bare.committed_basket >= 0).mean() > 0.5

@@ -192,8 +192,8 @@ def test_learners_are_scored_on_transfer_but_told_only_calibration(monkeypatch):
     monkeypatch.setattr(s1, "run_target_posterior", spy)
     monkeypatch.setattr(s1, "run_target_adaptive", spy_adaptive)
     s1.replay_participant("P2", s1.Seed001Config(runs=5, selection_worlds=5), 0)
-    # 2 posterior learners + 2 adaptive learners + 2 adaptive rules on the worlds
-    assert len(seen) == 6
+    # 2 posterior learners, then every adaptive candidate on the replay and on the worlds
+    assert len(seen) == 2 + 2 * len(s1.ADAPTIVE_LEARNERS)
     assert all(np.allclose(c, s1.calibration_confusion("P2")) for c in seen)
     assert not any(np.allclose(c, s1.transfer_confusion("P2")) for c in seen)
 
@@ -232,3 +232,18 @@ def test_entry_point_prints_one_line_and_exits_2(tmp_path, capsys, args, words):
     assert code == 2 and len(err) == 1
     assert all(w in err[0] for w in words), err
     assert not bad.exists()
+
+
+def test_adaptive_candidates_cover_every_rule_and_grid_and_keep_the_null_reading():
+    assert len(s1.ADAPTIVE_LEARNERS) == len(s1.CONCENTRATION_GRIDS) * 2
+    config = s1.Seed001Config(runs=5)
+    assert config.adaptive.null_reading
+    cal = s1.calibration_confusion("P1")
+
+    def noise(actions, rng):
+        return rng.integers(5, size=actions.shape[0])
+
+    for name in s1.ADAPTIVE_LEARNERS:
+        out = s1._learner(name, config, cal)(noise, 150, np.random.default_rng(8))
+        # a decoder that says nothing: no candidate may commit in more than 1 run of 20
+        assert (out.committed_basket >= 0).mean() <= 0.05, name

@@ -16,10 +16,12 @@ decoded simulated ERP of the basket reached.
 
 Learners (:data:`LEARNERS`): Q-learning as the seed ran it; the fixed robust target
 posterior (five classes, or Correct versus error only); the adaptive target learner
-of :mod:`neurocoach.learn.basket_adaptive` with information-gain or Thompson actions.
-Which of the two adaptive rules is a participant's ``new_learner`` is decided on
-worlds drawn from that participant's calibration matrix alone
-(:mod:`neurocoach.learn.basket_worlds`), never by the score it is judged on.
+of :mod:`neurocoach.learn.basket_adaptive` with information-gain or Thompson actions,
+each with four grids of row concentrations (:data:`CONCENTRATION_GRIDS`, from rows that
+adapt online to rows held at the calibration). Which candidate is a participant's
+``new_learner`` is decided on worlds drawn from that participant's calibration matrix
+alone (:mod:`neurocoach.learn.basket_worlds`), never by the score it is judged on;
+every candidate is also reported on the replay, so the choice can be checked.
 
 "Finds", for every learner alike: within the step budget (200) the learner commits to
 a basket by its own documented stopping test (posterior 0.99 for the posterior
@@ -55,7 +57,7 @@ from neurocoach.experiments.seed001_simulation import (
     save_trained_decoder,
     simulate_participant,
 )
-from neurocoach.learn.basket_adaptive import AdaptiveConfig, run_target_adaptive
+from neurocoach.learn.basket_adaptive import ACTION_RULES, AdaptiveConfig, run_target_adaptive
 from neurocoach.learn.basket_learners import (
     CLASS_NAMES,
     N_BASKETS,
@@ -72,6 +74,7 @@ logger = logging.getLogger(__name__)
 
 __all__ = [
     "ADAPTIVE_LEARNERS",
+    "CONCENTRATION_GRIDS",
     "GOAL_P1_SHARE",
     "KIND",
     "LEARNERS",
@@ -97,12 +100,25 @@ KIND = "seed001"
 RESULTS_FILENAME = "seed001.json"
 SIZES = ("small", "paper")
 PARTICIPANTS = ("P1", "P2")
-#: The two action rules of the adaptive learner; calibration-only worlds pick one per
-#: participant as its ``new_learner``.
-ADAPTIVE_LEARNERS = ("target_adaptive_info", "target_adaptive_thompson")
+#: Grids of Dirichlet row concentrations (pseudo-ERPs per action row) for the adaptive
+#: learner, from rows that move after tens of decoded ERPs ("adapting") to rows held at
+#: the calibration ("fixed": only the position weight and the null reading are learnt
+#: online). Every grid keeps the null reading, the guard against committing on a decoder
+#: that says nothing (``tests/test_basket_adaptive.py``).
+CONCENTRATION_GRIDS: dict[str, tuple[float, ...]] = {
+    "adapting": (3.0, 10.0, 30.0, 100.0, 300.0, 1000.0),
+    "slow": (30.0, 100.0, 300.0, 1000.0, 1e4),
+    "slower": (100.0, 1e3, 1e4),
+    "fixed": (1e5,),
+}
+#: The adaptive learner's candidates, ``target_adaptive_<rule>_<grid>``: each action rule
+#: (:data:`~neurocoach.learn.basket_adaptive.ACTION_RULES`) with each concentration grid.
+#: Calibration-only worlds pick one per participant and path as its ``new_learner``.
+ADAPTIVE_LEARNERS = tuple(f"target_adaptive_{rule}_{grid}" for grid in CONCENTRATION_GRIDS
+                          for rule in ACTION_RULES)
 #: Learners compared: Q-learning as the seed ran it, the fixed robust target posterior
-#: reading all five classes or only Correct versus error, and the adaptive learner
-#: (:mod:`neurocoach.learn.basket_adaptive`) with either action rule.
+#: reading all five classes or only Correct versus error, and every candidate of the
+#: adaptive learner (:mod:`neurocoach.learn.basket_adaptive`).
 LEARNERS = ("q_learning", "target_posterior", "target_posterior_correct_only",
             *ADAPTIVE_LEARNERS)
 #: The issue's goal: P1 found in at least this share of runs (and, for P2, more often
@@ -225,12 +241,13 @@ class Seed001Config:
         Settings of ``target_posterior``; ``target_posterior_correct_only`` uses the
         same with ``evidence="correct"``.
     adaptive : AdaptiveConfig
-        Settings of ``target_adaptive_info`` and ``target_adaptive_thompson`` (the
-        ``action`` field is set per learner).
+        Settings of the ``target_adaptive_<rule>_<grid>`` candidates (the ``action``
+        and ``concentrations`` fields are set per candidate, from
+        :data:`CONCENTRATION_GRIDS`).
     selection_worlds : int
         Calibration-only worlds (:mod:`neurocoach.learn.basket_worlds`) on which the
-        two adaptive action rules are compared, per participant and path; the winner
-        is the participant's ``new_learner``.
+        adaptive candidates are compared, per participant and path; the winner is the
+        participant's ``new_learner``.
     participants : tuple of str
     simulate : bool
         Run the simulation path through the EEG layer.
@@ -319,6 +336,8 @@ class Seed001Config:
             "commit to the most probable target once its posterior, summed over the "
             "position weights and concentrations, reaches commit_posterior")
         d["adaptive"]["action"] = "set per learner: info / thompson"
+        d["adaptive"]["concentrations"] = "set per learner: concentration_grids"
+        d["concentration_grids"] = {k: list(v) for k, v in CONCENTRATION_GRIDS.items()}
         d["simulation_participants"] = SIM_PARTICIPANTS
         return d
 
@@ -328,7 +347,9 @@ def _learner(name: str, config: Seed001Config, calibration: np.ndarray):
     if name == "q_learning":
         return lambda dec, n, rng: run_q_learning(dec, n, config.q_learning, rng)
     if name.startswith("target_adaptive_"):
-        adaptive = dataclasses.replace(config.adaptive, action=name[len("target_adaptive_"):])
+        rule, grid = name[len("target_adaptive_"):].split("_", 1)
+        adaptive = dataclasses.replace(config.adaptive, action=rule,
+                                       concentrations=CONCENTRATION_GRIDS[grid])
         return lambda dec, n, rng: run_target_adaptive(dec, n, calibration, adaptive, rng)
     post = config.posterior
     if name == "target_posterior_correct_only":
@@ -383,7 +404,7 @@ def median_interval(values, z: float = 1.959964) -> tuple[float, float]:
 
 def _select(calibration: np.ndarray, config: Seed001Config, seed: np.random.SeedSequence
             ) -> dict:
-    """Compare the adaptive action rules on calibration-only worlds."""
+    """Compare the adaptive candidates on calibration-only worlds."""
     candidates = [(name, _learner(name, config, calibration)) for name in ADAPTIVE_LEARNERS]
     best, scores = select_by_worlds(calibration, candidates, config.selection_worlds,
                                     np.random.default_rng(seed))

@@ -76,7 +76,11 @@ class AdaptiveConfig:
     position_weights : tuple of float
         Grid of ``w`` (weight of the relative-error reading), each in [0, 1].
     concentrations : tuple of float
-        Grid of Dirichlet concentrations ``s`` (pseudo-ERPs per action row), > 0.
+        Grid of Dirichlet concentrations ``s`` (pseudo-ERPs per action row), > 0. The
+        default is the grid that calibration-only worlds of both seed-001 participants
+        preferred (:data:`neurocoach.experiments.seed001.CONCENTRATION_GRIDS`): rows
+        that move only after hundreds of ERPs beat rows that adapt within tens, whose
+        extra freedom dilutes the evidence about the target.
     n_calibration : int
         ERPs per class behind the calibration matrix (the seed's ~120), for the
         one-pseudo-count smoothing.
@@ -92,7 +96,7 @@ class AdaptiveConfig:
 
     action: str = "info"
     position_weights: tuple[float, ...] = (0.25, 0.5, 0.75, 1.0)
-    concentrations: tuple[float, ...] = (3.0, 10.0, 30.0, 100.0, 300.0, 1000.0)
+    concentrations: tuple[float, ...] = (100.0, 1000.0, 10000.0)
     n_calibration: int = 120
     null_reading: bool = True
     commit_posterior: float = 0.99

@@ -112,6 +112,27 @@ def test_baselines_ddpg_explores_in_training_but_not_at_test():
     venv.close()
 
 
+def test_relabelled_rewards_keep_the_steps_penalties():
+    """HER's virtual rewards come from compute_reward with the stored step info."""
+    venv = make_vec_env(1, "default:0.1", 1, seed=0)
+    settings = dict(cfg.algorithm_settings("ddpg_her", "paper"), net_arch=[16, 16])
+    model = build_model("BaselinesDDPG", settings, venv, seed=0, total_timesteps=1000, her=True)
+    buffer = model.replay_buffer
+    obs = venv.reset()
+    for t in range(5):
+        action = np.zeros((1, 3), dtype=np.float32)
+        next_obs, reward, done, infos = venv.step(action)
+        infos = [dict(infos[0], penalty=-50.0)]  # as if every step touched the ball again
+        buffer.add(obs, next_obs, action, reward - 50.0, np.array([t == 4]), infos)
+        obs = next_obs
+    batch = buffer.sample(200)
+    rewards = batch.rewards.numpy().ravel()
+    # real and relabelled samples alike: 0 or -1 for the goal, plus the -50
+    assert np.all(np.isin(rewards, [-50.0, -51.0])), np.unique(rewards)
+    assert np.any(rewards == -50.0)  # some relabelled goals were met
+    venv.close()
+
+
 def test_eeg_rewards_with_her_are_refused():
     venv = make_vec_env(1, "default:0.1", 1, seed=0)
     with pytest.raises(InputError, match="hindsight"):

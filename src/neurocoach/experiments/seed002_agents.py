@@ -236,7 +236,8 @@ def _her_kwargs(settings: dict[str, Any]) -> dict[str, Any]:
 
     return {"replay_buffer_class": HerReplayBuffer,
             "replay_buffer_kwargs": {"n_sampled_goal": int(settings["n_sampled_goal"]),
-                                     "goal_selection_strategy": settings["replay_strategy"]}}
+                                     "goal_selection_strategy": settings["replay_strategy"],
+                                     "copy_info_dict": bool(settings["her_copy_info"])}}
 
 
 def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,

@@ -43,6 +43,9 @@ _ZOO_SAC = "rl-baselines3-zoo hyperparams/sac.yml FetchReach-v1 (its only Fetch 
 _SB3 = "Stable-Baselines3 default (the source sets nothing)"
 _SEED = "seed 002, Section V"
 _OURS = "ours (see the module docstring)"
+_HER_INFO = (True, _OURS + ": the HER buffer keeps each step's info (SB3's copy_info_dict), "
+             "so relabelled rewards keep the step's penalties and opponent positions, as "
+             "compute_reward needs; SB3's default passes empty infos")
 
 _EPISODE_STEPS = 80  # PrecisionBall-v0's time limit (actions)
 _GAMMA_HER = 1.0 - 1.0 / _EPISODE_STEPS
@@ -96,7 +99,8 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
         "class": "BaselinesDDPG", "her": True,
         "settings": {**_BASELINES_DDPG,
                      "replay_strategy": ("future", _BL_HER + " replay_strategy"),
-                     "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)")},
+                     "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
+                     "her_copy_info": _HER_INFO},
     },
     "sac_her": {
         "class": "SAC", "her": True,
@@ -108,6 +112,7 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
             "ent_coef": ("auto", _ZOO_SAC), "learning_starts": (100, _SB3),
             "train_freq": (1, _SB3), "gradient_steps": (1, _SB3),
             "replay_strategy": ("future", _ZOO), "n_sampled_goal": (4, _ZOO),
+            "her_copy_info": _HER_INFO,
             "n_envs": (1, _ZOO + " (n_envs not set: 1)"),
             "normalize": (False, _ZOO + " (normalize not set)"),
         },
@@ -125,6 +130,7 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
             "learning_starts": (100, _SB3), "train_freq": (1, _SB3),
             "gradient_steps": (1, _SB3),
             "replay_strategy": ("future", _ZOO), "n_sampled_goal": (4, _ZOO),
+            "her_copy_info": _HER_INFO,
             "n_envs": (1, _ZOO + " (n_envs not set: 1)"),
             "normalize": (False, _ZOO + " (normalize not set)"),
         },

@@ -1,4 +1,8 @@
-"""Seed 002's study: PPO, DDPG and DDPG+HER (and our SAC+HER, TQC+HER) on PrecisionBall.
+"""Seed 002's study: PPO, DDPG and DDPG+HER (and ours) on PrecisionBall.
+
+Ours: SAC+HER and TQC+HER with rl-baselines3-zoo's Fetch settings, and DDPG+HER that
+also learns from the physics oracle's demonstrations (``ddpg_her_demo``,
+:mod:`neurocoach.experiments.seed002_demos`: imitation plus RL, not RL from scratch).
 
 What is trained (:func:`plan_runs`)
 -----------------------------------
@@ -17,7 +21,7 @@ Each run has ``n_seeds`` seeds. Every setting, and where it came from, is in
 steps, 1 seed, stages 1 and 3, Table I on ``boccia:0.4`` and ``bocce:0.4``, EEG at
 accuracies 1.0, 0.8 and 0.6, 5-episode evaluations every 1000 steps, 10 final test
 episodes, 5 anchor episodes; SAC/TQC nets of 2 x 64 at batch 256, PPO rollouts of
-256: minutes on 2 cores). A subset is named with ``algorithms``, ``stages`` and
+256, 10 demonstrations instead of 1000: minutes on 2 cores). A subset is named with ``algorithms``, ``stages`` and
 ``conditions``.
 
 Measured here (2 shared cores, ``nice``, one torch thread): ``small`` took 865 s with

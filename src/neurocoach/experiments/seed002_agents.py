@@ -246,7 +246,7 @@ def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
 
     Parameters
     ----------
-    algo_class : {"PPO", "BaselinesDDPG", "SAC", "TQC"}
+    algo_class : {"PPO", "BaselinesDDPG", "DemoDDPG", "SAC", "TQC"}
     settings : dict
         Setting values (:func:`~neurocoach.experiments.seed002_config.algorithm_settings`).
     venv : VecEnv
@@ -282,14 +282,20 @@ def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
            "train_freq": int(s["train_freq"]), "gradient_steps": int(s["gradient_steps"])}
     if her:
         off.update(_her_kwargs(s))
-    if algo_class == "BaselinesDDPG":
+    if algo_class in ("BaselinesDDPG", "DemoDDPG"):
         gamma = float(s["gamma"])
-        return BaselinesDDPG(
+        cls, extra = BaselinesDDPG, {}
+        if algo_class == "DemoDDPG":
+            from neurocoach.experiments.seed002_demos import DemoDDPG as cls
+
+            extra = {"bc_weight": float(s["bc_weight"]),
+                     "demo_batch_size": int(s["demo_batch_size"])}
+        return cls(
             "MultiInputPolicy", venv, random_eps=float(s["random_eps"]),
             noise_eps=float(s["noise_eps"]), action_l2=float(s["action_l2"]),
             clip_return=(1.0 / (1.0 - gamma)) if s["clip_return"] else None,
             explore_seed=int(seed) + 1, policy_kwargs={"net_arch": list(s["net_arch"])},
-            **off, **common)
+            **extra, **off, **common)
     if algo_class == "SAC":
         from stable_baselines3 import SAC
 
@@ -304,7 +310,8 @@ def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
                    policy_kwargs={"net_arch": list(s["net_arch"]),
                                   "n_critics": int(s["n_critics"]),
                                   "n_quantiles": int(s["n_quantiles"])}, **off, **common)
-    raise InputError(f"algorithm class must be one of 'PPO', 'BaselinesDDPG', 'SAC', 'TQC'; "
+    raise InputError(f"algorithm class must be one of 'PPO', 'BaselinesDDPG', 'DemoDDPG', "
+                     f"'SAC', 'TQC'; "
                      f"got {algo_class!r}.")
 
 
@@ -314,6 +321,8 @@ def load_model(algo_class: str, path, venv):
         from stable_baselines3 import PPO as cls
     elif algo_class == "BaselinesDDPG":
         cls = BaselinesDDPG
+    elif algo_class == "DemoDDPG":
+        from neurocoach.experiments.seed002_demos import DemoDDPG as cls
     elif algo_class == "SAC":
         from stable_baselines3 import SAC as cls
     else:

@@ -43,6 +43,8 @@ _ZOO_SAC = "rl-baselines3-zoo hyperparams/sac.yml FetchReach-v1 (its only Fetch 
 _SB3 = "Stable-Baselines3 default (the source sets nothing)"
 _SEED = "seed 002, Section V"
 _OURS = "ours (see the module docstring)"
+_NAIR = ("Nair et al. 2018, Overcoming exploration in RL with demonstrations "
+         "(ICRA), Section IV")
 _HER_INFO = (True, _OURS + ": the HER buffer keeps each step's info (SB3's copy_info_dict), "
              "so relabelled rewards keep the step's penalties and opponent positions, as "
              "compute_reward needs; SB3's default passes empty infos")
@@ -102,6 +104,22 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                      "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
                      "her_copy_info": _HER_INFO},
     },
+    "ddpg_her_demo": {
+        "class": "DemoDDPG", "her": True,
+        "settings": {**_BASELINES_DDPG,
+                     "replay_strategy": ("future", _BL_HER + " replay_strategy"),
+                     "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
+                     "her_copy_info": _HER_INFO,
+                     "demo_episodes": (1000, _NAIR + ": demonstrations of the physics "
+                                       "oracle (Nair et al. used 100 for stacking)"),
+                     "demo_batch_size": (128, _NAIR + ": 128 demonstration samples per "
+                                         "update"),
+                     "bc_weight": (1000.0, _OURS + ": behaviour cloning's weight against "
+                                   "the mean -Q term (Nair et al.'s lambda2/lambda1 with a "
+                                   "summed BC loss over 128 samples is about 1000); stage "
+                                   "2 at 30k steps: 0.35 test success with 1000 demos, "
+                                   "0.22 with 200 demos and weight 100")},
+    },
     "sac_her": {
         "class": "SAC", "her": True,
         "settings": {
@@ -145,16 +163,18 @@ EEG_ALGORITHMS = tuple(k for k, v in ALGORITHMS.items() if not v["her"])
 
 #: Settings that the small size changes (SAC/TQC's 3 x 512 critics at batch 2048
 #: update about once a second on one CPU core: 2 x 64 at batch 256 as in the zoo's
-#: FetchReach entry keeps small in minutes). Nothing else differs from paper.
+#: FetchReach entry keeps small in minutes; 10 demonstrations instead of 1000, which take
+#: about 2 minutes to plan). Nothing else differs from paper.
 SMALL_OVERRIDES: dict[str, dict[str, Any]] = {
     "sac_her": {"batch_size": 256, "net_arch": [64, 64]},
     "tqc_her": {"batch_size": 256, "net_arch": [64, 64]},
     "ppo": {"n_steps": 256, "batch_size": 64},
+    "ddpg_her_demo": {"demo_episodes": 10},
 }
 
 #: The study's structure: what is trained for which figure or table.
 STUDY: dict[str, Any] = {
-    "stage_algorithms": (["ppo", "ddpg", "ddpg_her", "sac_her", "tqc_her"],
+    "stage_algorithms": (["ppo", "ddpg", "ddpg_her", "ddpg_her_demo", "sac_her", "tqc_her"],
                          _SEED + " Fig. 3 (PPO, DDPG, DDPG+HER) and ours"),
     "default_condition": ("default:0.1", _SEED + " Section IV default scene, wood 0.1"),
     "table_algorithm": ("ddpg_her", _SEED + " Table I (its final model)"),
@@ -172,7 +192,7 @@ STUDY: dict[str, Any] = {
 SIZES: dict[str, dict[str, Any]] = {
     "paper": {
         "total_timesteps": 250_000, "n_seeds": 3, "stages": [1, 2, 3],
-        "algorithms": ["ppo", "ddpg", "ddpg_her", "sac_her", "tqc_her"],
+        "algorithms": ["ppo", "ddpg", "ddpg_her", "ddpg_her_demo", "sac_her", "tqc_her"],
         "table_conditions": STUDY["table_conditions"][0],
         "eval_freq": 5_000, "n_eval_episodes": 20, "n_final_episodes": 100,
         "checkpoint_freq": 25_000, "anchor_episodes": 100,
@@ -181,7 +201,7 @@ SIZES: dict[str, dict[str, Any]] = {
     },
     "small": {
         "total_timesteps": 2_000, "n_seeds": 1, "stages": [1, 3],
-        "algorithms": ["ppo", "ddpg", "ddpg_her", "sac_her", "tqc_her"],
+        "algorithms": ["ppo", "ddpg", "ddpg_her", "ddpg_her_demo", "sac_her", "tqc_her"],
         "table_conditions": ["boccia:0.4", "bocce:0.4"],
         "eval_freq": 1_000, "n_eval_episodes": 5, "n_final_episodes": 10,
         "checkpoint_freq": 1_000, "anchor_episodes": 5,

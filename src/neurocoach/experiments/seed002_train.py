@@ -334,6 +334,13 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
                                    her=her, eeg=eeg is not None)
         state = {"evals": [], "train_episodes": [], "train_mark": 0,
                  "next_eval": eval_freq, "next_checkpoint": checkpoint_freq}
+    if algo_class == "DemoDDPG":  # demonstrations are replanned, never checkpointed
+        from neurocoach.experiments.seed002_demos import attach_demonstrations
+
+        state["demonstrations"] = attach_demonstrations(
+            model, spec.stage, spec.condition, int(settings["demo_episodes"]),
+            _int_seed(stream_seed(rng_seed, "demo|" + spec.run_id)),
+            update_normalizer=ckpt is None)
     eval_env = PrecisionBallEnv(**agents.env_kwargs(spec.stage, spec.condition))
     prior_wall = float(state.get("wall_s", 0.0))  # time spent before an interruption
 
@@ -361,6 +368,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         "final_test_success": float(np.mean(succ)), "final_test_successes": succ,
         "final_test_return": float(np.mean(rets)), "n_final_episodes": int(n_final_episodes),
         "wall_s": prior_wall + time.perf_counter() - start, "resumed_from": resumed_from,
+        "demonstrations": state.get("demonstrations"),
         "seeds": {"model": model_seed, "env": env_seed, "eval_base": eval_base,
                   "final_base": final_base},
     }

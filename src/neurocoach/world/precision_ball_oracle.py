@@ -270,6 +270,21 @@ class PhysicsOracle:
         return best[1], best[2]
 
     # -- playing ------------------------------------------------------------------------
+    def plan(self) -> _Plan:
+        """The plan for the episode the env has just been reset to.
+
+        Returns an object whose ``action(env) -> (3,)`` gives each step's action: a reach
+        at stage 1, otherwise the strike found by simulating from the current state.
+        """
+        env = self.env
+        self.rollouts_used = 0
+        if env.stage == 1:
+            return self._reach_plan(env)
+        angle, scale = self._search()
+        logger.debug("oracle strike: aim %+.3f rad, size %.3f after %d simulated strikes",
+                     angle, scale, self.rollouts_used)
+        return self._strike_plan(env, angle, scale)
+
     def play(self, seed: int | None = None, options: dict[str, Any] | None = None
              ) -> dict[str, Any]:
         """Play one episode from ``reset(seed, options)``; return its outcome.
@@ -282,14 +297,7 @@ class PhysicsOracle:
         """
         env = self.env
         env.reset(seed=seed, options=options)
-        self.rollouts_used = 0
-        if env.stage == 1:
-            plan = self._reach_plan(env)
-        else:
-            angle, scale = self._search()
-            logger.debug("oracle strike: aim %+.3f rad, size %.3f after %d simulated strikes",
-                         angle, scale, self.rollouts_used)
-            plan = self._strike_plan(env, angle, scale)
+        plan = self.plan()
         total, steps, info = 0.0, 0, {}
         while True:
             _, reward, term, trunc, info = env.step(plan.action(env))

@@ -1,0 +1,217 @@
+"""DDPG+HER that also learns from the physics oracle's demonstrations (ours, not the seed's).
+
+Nair et al. (2018, "Overcoming exploration in reinforcement learning with
+demonstrations", ICRA) add three things to DDPG+HER for tasks where random exploration
+seldom moves the object; :class:`DemoDDPG` adds them to :class:`BaselinesDDPG`:
+
+* a **demonstration buffer**: ``demo_episodes`` episodes of the scripted
+  :class:`~neurocoach.world.precision_ball_oracle.PhysicsOracle` (which plans each strike
+  by simulating it), kept in their own HER buffer, so hindsight relabelling applies to
+  them too (:func:`attach_demonstrations`);
+* each gradient step trains the critic and the actor on the agent's batch **plus**
+  ``demo_batch_size`` demonstration samples;
+* a **behaviour-cloning loss** on the demonstration samples, ``bc_weight`` times the
+  mean squared action error, kept only where the critic rates the demonstrated action
+  above the actor's own (the *Q-filter*), so the policy can outgrow its teacher.
+
+Nair et al.'s resets to demonstration states are not used: every episode starts as the
+env's own ``reset`` draws it.
+
+Why it exists: with seed 002's settings, DDPG+HER learns stage 1 in a few thousand steps
+and stage 2 not at all in 60k. Its test episodes return exactly -80: the gripper never
+touches the ball, so hindsight relabels every unmoved ball as a success where it lies.
+This was measured with and without the critic clipping, the one-touch penalty, and
+exploration after the first touch; the README has the numbers. A policy taught by a
+planner is imitation plus RL, not RL from scratch, and the results say so
+(``algorithm`` ``ddpg_her_demo``).
+
+Written here: SB3 has no demonstration buffer or BC loss. The training step mirrors
+:meth:`BaselinesDDPG.train`.
+"""
+
+from __future__ import annotations
+
+import logging
+import warnings
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.utils import polyak_update
+from torch.nn import functional as F
+
+from neurocoach._validate import InputError, check_int
+from neurocoach.experiments.seed002_agents import BaselinesDDPG, env_kwargs
+from neurocoach.world.precision_ball_env import PrecisionBallEnv
+from neurocoach.world.precision_ball_oracle import PhysicsOracle
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["DemoDDPG", "attach_demonstrations"]
+
+_GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
+
+
+class DemoDDPG(BaselinesDDPG):
+    """:class:`BaselinesDDPG` with a demonstration buffer and a Q-filtered BC loss.
+
+    Parameters
+    ----------
+    bc_weight : float
+        Weight of the behaviour-cloning term in the actor's loss (>= 0).
+    demo_batch_size : int
+        Demonstration samples added to each gradient step's batch (>= 1).
+    *args, **kwargs
+        Passed to :class:`BaselinesDDPG`.
+
+    Notes
+    -----
+    ``demo_buffer`` is set by :func:`attach_demonstrations` before training and is not
+    saved with the model: a resumed run regenerates the same episodes from their seeds.
+    """
+
+    def __init__(self, *args, bc_weight: float = 1000.0, demo_batch_size: int = 128,
+                 **kwargs) -> None:
+        if not np.isfinite(bc_weight) or bc_weight < 0:
+            raise InputError(f"bc_weight must be a finite number >= 0; got {bc_weight!r}.")
+        self.bc_weight = float(bc_weight)
+        self.demo_batch_size = check_int("demo_batch_size", demo_batch_size, min_value=1)
+        self.demo_buffer = None
+        super().__init__(*args, **kwargs)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "demo_buffer"]
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        if self.demo_buffer is None:
+            raise InputError("DemoDDPG has no demonstrations: call attach_demonstrations "
+                             "before learning.")
+        self.policy.set_training_mode(True)
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        actor_losses, critic_losses, kept = [], [], []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            own = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            demo = self.demo_buffer.sample(self.demo_batch_size, env=self._vec_normalize_env)
+            n = own.actions.shape[0]
+            obs = {k: th.cat([own.observations[k], demo.observations[k]]) for k in own.observations}
+            nxt = {k: th.cat([own.next_observations[k], demo.next_observations[k]])
+                   for k in own.observations}
+            actions = th.cat([own.actions, demo.actions])
+            rewards = th.cat([own.rewards, demo.rewards])
+            dones = th.cat([own.dones, demo.dones])
+            with th.no_grad():
+                next_q = self.critic_target(nxt, self.actor_target(nxt))[0]
+                target = rewards + (1 - dones) * self.gamma * next_q
+                if self.clip_return is not None:
+                    target = target.clamp(-self.clip_return, 0.0)
+            critic_loss = F.mse_loss(self.critic(obs, actions)[0], target)
+            critic_losses.append(critic_loss.item())
+            self.critic.optimizer.zero_grad()
+            critic_loss.backward()
+            self.critic.optimizer.step()
+            pi = self.actor(obs)
+            actor_loss = -self.critic.q1_forward(obs, pi).mean()
+            actor_loss = actor_loss + self.action_l2 * (pi ** 2).mean()
+            demo_obs = {k: v[n:] for k, v in obs.items()}
+            with th.no_grad():  # the Q-filter: imitate only where the demo looks better
+                better = (self.critic.q1_forward(demo_obs, actions[n:])
+                          > self.critic.q1_forward(demo_obs, pi[n:])).float()
+            bc = (better * ((pi[n:] - actions[n:]) ** 2).sum(dim=1, keepdim=True)).mean()
+            actor_loss = actor_loss + self.bc_weight * bc
+            actor_losses.append(actor_loss.item())
+            kept.append(float(better.mean()))
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward()
+            self.actor.optimizer.step()
+            polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+            polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
+        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
+        self.logger.record("train/q_filter_kept", float(np.mean(kept)))
+
+
+def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episodes: int,
+                          seed: int, *, update_normalizer: bool = True) -> dict[str, Any]:
+    """Play ``n_episodes`` oracle episodes into a new HER buffer on ``model``.
+
+    Parameters
+    ----------
+    model : DemoDDPG
+        Its env's number of envs, spaces and HER settings are reused.
+    stage : int
+        PrecisionBall stage (1-3).
+    condition : str
+        ``"ball:friction"``.
+    n_episodes : int
+        Completed demonstration episodes (>= 1).
+    seed : int
+        Episode ``j`` of env slot ``i`` resets with a seed drawn from this one: the same
+        seed gives the same demonstrations.
+    update_normalizer : bool
+        Let the model's ``VecNormalize`` statistics see the demonstrations' observations
+        (a fresh run; a resumed one has loaded statistics that already did).
+
+    Returns
+    -------
+    dict
+        ``episodes``, ``transitions`` and the oracle's ``success`` share on them.
+    """
+    from stable_baselines3 import HerReplayBuffer
+
+    n_episodes = check_int("demo_episodes", n_episodes, min_value=1)
+    venv = model.get_env()
+    n_envs = venv.num_envs
+    kwargs = env_kwargs(stage, condition)
+    envs = [PrecisionBallEnv(**kwargs) for _ in range(n_envs)]
+    oracles = [PhysicsOracle(e) for e in envs]
+    seeds = iter(np.random.SeedSequence(seed).generate_state(n_episodes + 2 * n_envs))
+    rb = model.replay_buffer
+    buffer = HerReplayBuffer(
+        (n_episodes + n_envs) * (envs[0].time_limit_steps + 1), venv.observation_space,
+        venv.action_space, env=venv, device="cpu", n_envs=n_envs,
+        n_sampled_goal=rb.n_sampled_goal, goal_selection_strategy=rb.goal_selection_strategy,
+        copy_info_dict=rb.copy_info_dict)
+    norm = model.get_vec_normalize_env()
+
+    def start(i: int):
+        obs, _ = envs[i].reset(seed=int(next(seeds)))
+        return obs, oracles[i].plan()
+
+    state = [start(i) for i in range(n_envs)]
+    episodes = successes = transitions = 0
+    while episodes < n_episodes:
+        obs = {k: np.stack([s[0][k] for s in state]) for k in _GOAL_KEYS}
+        acts, nxt, rews, dones, infos = [], [], [], [], []
+        for i, env in enumerate(envs):
+            action = np.asarray(state[i][1].action(env), dtype=np.float32)
+            o2, r, term, trunc, info = env.step(action)
+            info = dict(info, **{"TimeLimit.truncated": bool(trunc and not term)})
+            acts.append(action)
+            nxt.append(o2)
+            rews.append(r)
+            dones.append(term or trunc)
+            infos.append(info)
+            if term or trunc:
+                episodes += 1
+                successes += int(bool(info["is_success"]) and term)
+                state[i] = start(i)
+            else:
+                state[i] = (o2, state[i][1])
+        if norm is not None and update_normalizer:
+            for k in _GOAL_KEYS:
+                norm.obs_rms[k].update(obs[k])
+        buffer.add(obs, {k: np.stack([o[k] for o in nxt]) for k in _GOAL_KEYS},
+                   np.stack(acts), np.asarray(rews, dtype=np.float32), np.asarray(dones), infos)
+        transitions += n_envs
+    with warnings.catch_warnings():  # the env slots' unfinished episodes end here
+        warnings.simplefilter("ignore")
+        buffer.truncate_last_trajectory()
+    for env in envs:
+        env.close()
+    model.demo_buffer = buffer
+    out = {"episodes": int(episodes), "transitions": int(transitions),
+           "success": successes / max(episodes, 1)}
+    logger.info("demonstrations for stage %d (%s): %s", stage, condition, out)
+    return out

@@ -117,8 +117,8 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                      "bc_weight": (1000.0, _OURS + ": behaviour cloning's weight against "
                                    "the mean -Q term (Nair et al.'s lambda2/lambda1 with a "
                                    "summed BC loss over 128 samples is about 1000); stage "
-                                   "2 at 30k steps: 0.35 test success with 1000 demos, "
-                                   "0.22 with 200 demos and weight 100")},
+                                   "2 at 30k steps: 0.33 test success over 100 episodes "
+                                   "(README), 0.22 with 200 demos and weight 100")},
     },
     "sac_her": {
         "class": "SAC", "her": True,

@@ -138,6 +138,14 @@ class BaselinesDDPG(DDPG):
                                        self.noise_eps).astype(buffer_action.dtype)
         return self.policy.unscale_action(scaled), scaled
 
+    def _update_batch(self, batch_size: int):
+        """One update's samples (a ``DictReplayBufferSamples``)."""
+        return self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+
+    def _extra_actor_loss(self, data, pi: th.Tensor) -> th.Tensor | float:
+        """A term added to the actor's loss (none here; see ``DemoDDPG``)."""
+        return 0.0
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # TD3.train (DDPG: one critic, no target noise, no delay) with Baselines'
         # clip_return on the targets and action_l2 on the actor's loss.
@@ -146,7 +154,7 @@ class BaselinesDDPG(DDPG):
         actor_losses, critic_losses = [], []
         for _ in range(gradient_steps):
             self._n_updates += 1
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            data = self._update_batch(batch_size)
             discounts = data.discounts if data.discounts is not None else self.gamma
             with th.no_grad():
                 noise = data.actions.clone().data.normal_(0, self.target_policy_noise)
@@ -167,6 +175,7 @@ class BaselinesDDPG(DDPG):
                 pi = self.actor(data.observations)
                 actor_loss = -self.critic.q1_forward(data.observations, pi).mean()
                 actor_loss = actor_loss + self.action_l2 * (pi ** 2).mean()
+                actor_loss = actor_loss + self._extra_actor_loss(data, pi)
                 actor_losses.append(actor_loss.item())
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()

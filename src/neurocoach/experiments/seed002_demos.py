@@ -25,8 +25,9 @@ exploration after the first touch; the README has the numbers. A policy taught b
 planner is imitation plus RL, not RL from scratch, and the results say so
 (``algorithm`` ``ddpg_her_demo``).
 
-Written here: SB3 has no demonstration buffer or BC loss. The training step mirrors
-:meth:`BaselinesDDPG.train`.
+Written here: SB3 has no demonstration buffer or BC loss. The update is
+:meth:`BaselinesDDPG.train`'s, with two hooks: the batch gains the demonstration samples
+and the actor's loss the BC term.
 """
 
 from __future__ import annotations
@@ -37,8 +38,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.utils import polyak_update
-from torch.nn import functional as F
+from stable_baselines3.common.type_aliases import DictReplayBufferSamples
 
 from neurocoach._validate import InputError, check_int
 from neurocoach.experiments.seed002_agents import BaselinesDDPG, env_kwargs
@@ -86,50 +86,37 @@ class DemoDDPG(BaselinesDDPG):
         if self.demo_buffer is None:
             raise InputError("DemoDDPG has no demonstrations: call attach_demonstrations "
                              "before learning.")
-        self.policy.set_training_mode(True)
-        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
-        actor_losses, critic_losses, kept = [], [], []
-        for _ in range(gradient_steps):
-            self._n_updates += 1
-            own = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
-            demo = self.demo_buffer.sample(self.demo_batch_size, env=self._vec_normalize_env)
-            n = own.actions.shape[0]
-            obs = {k: th.cat([own.observations[k], demo.observations[k]]) for k in own.observations}
-            nxt = {k: th.cat([own.next_observations[k], demo.next_observations[k]])
-                   for k in own.observations}
-            actions = th.cat([own.actions, demo.actions])
-            rewards = th.cat([own.rewards, demo.rewards])
-            dones = th.cat([own.dones, demo.dones])
-            with th.no_grad():
-                next_q = self.critic_target(nxt, self.actor_target(nxt))[0]
-                target = rewards + (1 - dones) * self.gamma * next_q
-                if self.clip_return is not None:
-                    target = target.clamp(-self.clip_return, 0.0)
-            critic_loss = F.mse_loss(self.critic(obs, actions)[0], target)
-            critic_losses.append(critic_loss.item())
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
-            pi = self.actor(obs)
-            actor_loss = -self.critic.q1_forward(obs, pi).mean()
-            actor_loss = actor_loss + self.action_l2 * (pi ** 2).mean()
-            demo_obs = {k: v[n:] for k, v in obs.items()}
-            with th.no_grad():  # the Q-filter: imitate only where the demo looks better
-                better = (self.critic.q1_forward(demo_obs, actions[n:])
-                          > self.critic.q1_forward(demo_obs, pi[n:])).float()
-            bc = (better * ((pi[n:] - actions[n:]) ** 2).sum(dim=1, keepdim=True)).mean()
-            actor_loss = actor_loss + self.bc_weight * bc
-            actor_losses.append(actor_loss.item())
-            kept.append(float(better.mean()))
-            self.actor.optimizer.zero_grad()
-            actor_loss.backward()
-            self.actor.optimizer.step()
-            polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
-            polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
-        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
-        self.logger.record("train/critic_loss", float(np.mean(critic_losses)))
-        self.logger.record("train/q_filter_kept", float(np.mean(kept)))
+        self._kept: list[float] = []
+        super().train(gradient_steps, batch_size)
+        self.logger.record("train/q_filter_kept", float(np.mean(self._kept)))
+
+    def _update_batch(self, batch_size: int):
+        """The agent's samples followed by ``demo_batch_size`` demonstration samples."""
+        own = super()._update_batch(batch_size)
+        demo = self.demo_buffer.sample(self.demo_batch_size, env=self._vec_normalize_env)
+        self._n_own = own.actions.shape[0]
+
+        def cat(a, b):
+            return {k: th.cat([a[k], b[k]]) for k in a}
+
+        return DictReplayBufferSamples(
+            observations=cat(own.observations, demo.observations),
+            actions=th.cat([own.actions, demo.actions]),
+            next_observations=cat(own.next_observations, demo.next_observations),
+            dones=th.cat([own.dones, demo.dones]),
+            rewards=th.cat([own.rewards, demo.rewards]))
+
+    def _extra_actor_loss(self, data, pi: th.Tensor) -> th.Tensor:
+        """Q-filtered behaviour cloning on the batch's demonstration samples."""
+        n = self._n_own
+        obs = {k: v[n:] for k, v in data.observations.items()}
+        demo_actions = data.actions[n:]
+        with th.no_grad():  # the Q-filter: imitate only where the demo looks better
+            better = (self.critic.q1_forward(obs, demo_actions)
+                      > self.critic.q1_forward(obs, pi[n:])).float()
+        self._kept.append(float(better.mean()))
+        bc = (better * ((pi[n:] - demo_actions) ** 2).sum(dim=1, keepdim=True)).mean()
+        return self.bc_weight * bc
 
 
 def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episodes: int,

@@ -30,6 +30,7 @@ from rich.progress import (
 from rich.table import Table
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
+from neurocoach.experiments.seed002_config import ALGORITHM_NAMES
 
 logger = logging.getLogger(__name__)
 
@@ -93,7 +94,7 @@ def seed002(
     resume: Optional[Path] = typer.Option(
         None, help="Continue the stopped study in this directory (its settings are kept)."),
     algos: Optional[str] = typer.Option(
-        None, help="Comma-separated subset of ppo,ddpg,ddpg_her,sac_her,tqc_her."),
+        None, help=f"Comma-separated subset of {','.join(ALGORITHM_NAMES)}."),
     stages: Optional[str] = typer.Option(None, help="Comma-separated stages, e.g. 3 or 1,2."),
     conditions: Optional[str] = typer.Option(
         None, help="Comma-separated ball:friction (e.g. bocce:0.1,boccia:0.4): train every "

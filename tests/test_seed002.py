@@ -293,3 +293,10 @@ def test_a_run_killed_after_a_checkpoint_resumes_from_it(tmp_path):
     assert [e["timesteps"] for e in result["evals"]] == [0, 160, 320, 480]
     again = train_run(spec, tmp_path / spec.run_id, **kwargs)  # finished: read, not rerun
     assert again == result
+
+
+def test_behaviour_cloning_is_not_offered_for_eeg_rewards():
+    # BC never sees a reward, so a decoded one would change nothing
+    assert "bc" in cfg.ALGORITHM_NAMES and "bc" not in cfg.EEG_ALGORITHMS
+    with pytest.raises(InputError, match="eeg_algorithm"):
+        s2.Seed002Config.preset("small", eeg_algorithm="bc").validate()

@@ -102,3 +102,92 @@ def test_a_demo_run_resumes_with_the_same_demonstrations_replanned(tmp_path):
     again = train_run(spec, tmp_path / "run", **kwargs)
     assert again["resumed_from"] is not None
     assert again["demonstrations"] == first["demonstrations"]
+
+
+def test_unrelabelled_demonstrations_keep_the_goal_each_action_was_aimed_at():
+    from stable_baselines3 import HerReplayBuffer
+
+    def sampled_goals_not_stored(relabel):
+        model = _model()
+        attach_demonstrations(model, 2, "default:0.1", 3, seed=4, relabel=relabel)
+        buf = model.demo_buffer
+        n = buf.size()
+        stored = {tuple(g) for g in buf.observations["desired_goal"][:n].reshape(-1, 3)}
+        np.random.seed(0)  # SB3's buffers sample with numpy's global stream
+        batch = buf.sample(256)  # raw, unnormalised samples
+        assert set(np.unique(batch.rewards.numpy())) <= {0.0, -1.0, -50.0, -51.0}
+        goals = batch.observations["desired_goal"].numpy().astype(buf.observations[
+            "desired_goal"].dtype)
+        return isinstance(buf, HerReplayBuffer), np.mean([tuple(g) not in stored
+                                                          for g in goals])
+
+    her, relabelled = sampled_goals_not_stored(True)
+    plain, unrelabelled = sampled_goals_not_stored(False)
+    assert her and not plain
+    assert unrelabelled == 0.0  # every goal is one the oracle was shown
+    assert relabelled > 0.5  # HER's "future" goals: 4 in 5 samples, most of them new
+
+
+def test_pretraining_clones_the_demonstrations_before_any_interaction():
+    model = _model()
+    attach_demonstrations(model, 2, "default:0.1", 3, seed=5, relabel=False)
+    th.manual_seed(0)
+    batch = model.demo_buffer.sample(256, env=model.get_vec_normalize_env())
+
+    def error(actor):
+        with th.no_grad():
+            return float(((actor(batch.observations) - batch.actions) ** 2).sum(1).mean())
+
+    before = error(model.actor)
+    critic_before = [p.detach().clone() for p in model.critic.parameters()]
+    out = model.pretrain(300, batch_size=64)
+    assert out["steps"] == 300 and np.isfinite(out["critic_loss"])
+    assert model.num_timesteps == 0  # no environment step was taken
+    # measured: 0.74 at the start, 0.074 after 300 steps (0.077 for the target; 32 x 32)
+    assert error(model.actor) < 0.25 * before
+    assert error(model.actor_target) < 0.25 * before  # the target follows by Polyak averaging
+    assert any(not th.equal(a, b) for a, b in zip(critic_before, model.critic.parameters()))
+    assert model.pretrain(0)["steps"] == 0
+    with pytest.raises(InputError, match="pretrain_steps"):
+        model.pretrain(-1)
+    with pytest.raises(InputError, match="attach_demonstrations"):
+        _model().pretrain(1)
+
+
+def test_a_pretrained_run_pretrains_once_and_keeps_it_across_a_resume(tmp_path):
+    from neurocoach.experiments.seed002_train import RESULT_FILE, RunSpec, train_run
+
+    settings = dict(cfg.algorithm_settings("ddpg_her_demo", "small"), net_arch=[16, 16],
+                    demo_episodes=2, demo_relabel=False, pretrain_steps=30)
+    kwargs = dict(algo_class="DemoDDPG", her=True, settings=settings, total_timesteps=400,
+                  rng_seed=0, eval_freq=200, n_eval_episodes=1, n_final_episodes=1,
+                  checkpoint_freq=200)
+    spec = RunSpec("ddpg_her_demo", 2, "default:0.1", 0)
+    first = train_run(spec, tmp_path / "run", **kwargs)
+    assert first["pretrain"]["steps"] == 30 and first["evals"][0]["timesteps"] == 0
+    (tmp_path / "run" / RESULT_FILE).unlink()
+    again = train_run(spec, tmp_path / "run", **kwargs)
+    assert again["resumed_from"] is not None
+    assert again["pretrain"] == first["pretrain"]  # loaded from the checkpoint, not rerun
+
+
+def test_bc_learns_the_reach_from_demonstrations_alone_without_an_env_step(tmp_path):
+    from neurocoach.experiments.seed002_train import RunSpec, train_run
+
+    def bc_run(pretrain_steps):
+        settings = dict(cfg.algorithm_settings("bc", "small"), net_arch=[64, 64],
+                        demo_episodes=10, pretrain_steps=pretrain_steps)
+        return train_run(RunSpec("bc", 1, "default:0.1", 0), tmp_path / str(pretrain_steps),
+                         algo_class="BC", her=False, settings=settings, total_timesteps=2000,
+                         rng_seed=0, eval_freq=500, n_eval_episodes=5, n_final_episodes=20,
+                         checkpoint_freq=1000)
+
+    cloned, untrained = bc_run(1500), bc_run(0)
+    assert cloned["timesteps"] == 0 and cloned["train_episodes"] == []
+    assert [e["timesteps"] for e in cloned["evals"]] == [0]
+    assert cloned["pretrain"]["steps"] == 1500 and untrained["pretrain"] is None
+    assert cloned["demonstrations"]["episodes"] == 10
+    # measured over the 20 final episodes: success 0.85 and return -23 cloned, 0.55 and
+    # -103 untrained (the oracle reaches 1.00, a random policy 0.12)
+    assert cloned["final_test_success"] >= 0.7
+    assert cloned["final_test_return"] > untrained["final_test_return"] + 40

@@ -1,8 +1,11 @@
 """Seed 002's study: PPO, DDPG and DDPG+HER (and ours) on PrecisionBall.
 
-Ours: SAC+HER and TQC+HER with rl-baselines3-zoo's Fetch settings, and DDPG+HER that
+Ours: SAC+HER and TQC+HER with rl-baselines3-zoo's Fetch settings, DDPG+HER that
 also learns from the physics oracle's demonstrations (``ddpg_her_demo``,
-:mod:`neurocoach.experiments.seed002_demos`: imitation plus RL, not RL from scratch).
+:mod:`neurocoach.experiments.seed002_demos`: imitation plus RL, not RL from scratch),
+and behaviour cloning of those demonstrations alone (``bc``: no reward, no environment
+step, so ``--steps`` does not apply to it; its one evaluation before the final test is
+at 0 steps).
 
 What is trained (:func:`plan_runs`)
 -----------------------------------
@@ -21,7 +24,8 @@ Each run has ``n_seeds`` seeds. Every setting, and where it came from, is in
 steps, 1 seed, stages 1 and 3, Table I on ``boccia:0.4`` and ``bocce:0.4``, EEG at
 accuracies 1.0, 0.8 and 0.6, 5-episode evaluations every 1000 steps, 10 final test
 episodes, 5 anchor episodes; SAC/TQC nets of 2 x 64 at batch 256, PPO rollouts of
-256, 10 demonstrations instead of 1000: minutes on 2 cores). A subset is named with ``algorithms``, ``stages`` and
+256, 10 demonstrations instead of 1000 and 500 cloning steps instead of 60k: minutes on
+2 cores). A subset is named with ``algorithms``, ``stages`` and
 ``conditions``.
 
 Measured here (2 shared cores, ``nice``, one torch thread): ``small`` took 865 s with
@@ -270,6 +274,8 @@ def _run_summary(result: dict[str, Any], window: int, tol: float) -> dict[str, A
             "test_success_max": conv["max_after"],
             "test_success_mean_after_convergence": conv["mean_after"],
             "final_level": conv["final_level"], "timesteps": result["timesteps"],
+            "demonstration_transitions": int((result.get("demonstrations") or {})
+                                             .get("transitions", 0)),
             "train_episodes": len(result["train_episodes"]), "wall_s": result["wall_s"]}
 
 
@@ -296,6 +302,8 @@ def summarize(results: list[dict[str, Any]], window: int = 5,
                 [p["test_success_mean_after_convergence"] for p in per])),
             "episodes_to_converge": float(np.mean([p["episodes_to_converge"] for p in per])),
             "timesteps": int(np.mean([p["timesteps"] for p in per])),
+            "demonstration_transitions": int(np.mean([p["demonstration_transitions"]
+                                                      for p in per])),
             "seeds": len(per), "final_test_episodes": int(finals.size),
             "per_seed": per,
         })
@@ -446,6 +454,9 @@ def run(directory: Path, config: Seed002Config, rng_seed: int, *, resume: bool =
             "test_success_mean_after_convergence": "mean over seeds of the test curve's "
                                                    "mean after convergence (Table I 'mean')",
             "episodes_to_converge": "training episodes up to convergence, mean over seeds",
+            "demonstration_transitions": ("the physics oracle's transitions a run learnt "
+                                          "from (ddpg_her_demo, bc), mean over seeds; not "
+                                          "counted in timesteps"),
             "eeg": "decoder with false_alarm = miss = 1 - accuracy; test on the true outcome",
         },
         "results": rows,

@@ -146,6 +146,32 @@ class BaselinesDDPG(DDPG):
         """A term added to the actor's loss (none here; see ``DemoDDPG``)."""
         return 0.0
 
+    def _critic_step(self, data) -> float:
+        """One gradient step of the critic on ``data``'s TD targets; its loss."""
+        discounts = data.discounts if data.discounts is not None else self.gamma
+        with th.no_grad():
+            noise = data.actions.clone().data.normal_(0, self.target_policy_noise)
+            noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
+            next_actions = (self.actor_target(data.next_observations) + noise).clamp(-1, 1)
+            next_q = th.cat(self.critic_target(data.next_observations, next_actions), dim=1)
+            next_q, _ = th.min(next_q, dim=1, keepdim=True)
+            target_q = data.rewards + (1 - data.dones) * discounts * next_q
+            if self.clip_return is not None:
+                target_q = target_q.clamp(-self.clip_return, 0.0)
+        current = self.critic(data.observations, data.actions)
+        critic_loss = sum(F.mse_loss(q, target_q) for q in current)
+        self.critic.optimizer.zero_grad()
+        critic_loss.backward()
+        self.critic.optimizer.step()
+        return float(critic_loss.item())
+
+    def _update_targets(self) -> None:
+        """Polyak-average the target networks towards the live ones (``tau``)."""
+        polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
+        polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
+        polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
+        polyak_update(self.actor_batch_norm_stats, self.actor_batch_norm_stats_target, 1.0)
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         # TD3.train (DDPG: one critic, no target noise, no delay) with Baselines'
         # clip_return on the targets and action_l2 on the actor's loss.
@@ -155,22 +181,7 @@ class BaselinesDDPG(DDPG):
         for _ in range(gradient_steps):
             self._n_updates += 1
             data = self._update_batch(batch_size)
-            discounts = data.discounts if data.discounts is not None else self.gamma
-            with th.no_grad():
-                noise = data.actions.clone().data.normal_(0, self.target_policy_noise)
-                noise = noise.clamp(-self.target_noise_clip, self.target_noise_clip)
-                next_actions = (self.actor_target(data.next_observations) + noise).clamp(-1, 1)
-                next_q = th.cat(self.critic_target(data.next_observations, next_actions), dim=1)
-                next_q, _ = th.min(next_q, dim=1, keepdim=True)
-                target_q = data.rewards + (1 - data.dones) * discounts * next_q
-                if self.clip_return is not None:
-                    target_q = target_q.clamp(-self.clip_return, 0.0)
-            current = self.critic(data.observations, data.actions)
-            critic_loss = sum(F.mse_loss(q, target_q) for q in current)
-            critic_losses.append(critic_loss.item())
-            self.critic.optimizer.zero_grad()
-            critic_loss.backward()
-            self.critic.optimizer.step()
+            critic_losses.append(self._critic_step(data))
             if self._n_updates % self.policy_delay == 0:
                 pi = self.actor(data.observations)
                 actor_loss = -self.critic.q1_forward(data.observations, pi).mean()
@@ -180,14 +191,7 @@ class BaselinesDDPG(DDPG):
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
                 self.actor.optimizer.step()
-                polyak_update(self.critic.parameters(), self.critic_target.parameters(),
-                              self.tau)
-                polyak_update(self.actor.parameters(), self.actor_target.parameters(),
-                              self.tau)
-                polyak_update(self.critic_batch_norm_stats,
-                              self.critic_batch_norm_stats_target, 1.0)
-                polyak_update(self.actor_batch_norm_stats,
-                              self.actor_batch_norm_stats_target, 1.0)
+                self._update_targets()
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         if actor_losses:
             self.logger.record("train/actor_loss", float(np.mean(actor_losses)))
@@ -255,7 +259,9 @@ def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
 
     Parameters
     ----------
-    algo_class : {"PPO", "BaselinesDDPG", "DemoDDPG", "SAC", "TQC"}
+    algo_class : {"PPO", "BaselinesDDPG", "DemoDDPG", "BC", "SAC", "TQC"}
+        ``"BC"`` is a :class:`~neurocoach.experiments.seed002_demos.DemoDDPG` that is
+        only ever pre-trained (behaviour cloning); its RL settings go unused.
     settings : dict
         Setting values (:func:`~neurocoach.experiments.seed002_config.algorithm_settings`).
     venv : VecEnv
@@ -291,12 +297,12 @@ def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
            "train_freq": int(s["train_freq"]), "gradient_steps": int(s["gradient_steps"])}
     if her:
         off.update(_her_kwargs(s))
-    if algo_class in ("BaselinesDDPG", "DemoDDPG"):
+    if algo_class in ("BaselinesDDPG", "DemoDDPG", "BC"):
         gamma = float(s["gamma"])
         cls, extra = BaselinesDDPG, {}
-        if algo_class == "DemoDDPG":
+        if algo_class in ("DemoDDPG", "BC"):
             from neurocoach.experiments.seed002_demos import DemoDDPG as cls
-
+        if algo_class == "DemoDDPG":
             extra = {"bc_weight": float(s["bc_weight"]),
                      "demo_batch_size": int(s["demo_batch_size"])}
         return cls(
@@ -320,8 +326,7 @@ def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
                                   "n_critics": int(s["n_critics"]),
                                   "n_quantiles": int(s["n_quantiles"])}, **off, **common)
     raise InputError(f"algorithm class must be one of 'PPO', 'BaselinesDDPG', 'DemoDDPG', "
-                     f"'SAC', 'TQC'; "
-                     f"got {algo_class!r}.")
+                     f"'BC', 'SAC', 'TQC'; got {algo_class!r}.")
 
 
 def load_model(algo_class: str, path, venv):
@@ -330,7 +335,7 @@ def load_model(algo_class: str, path, venv):
         from stable_baselines3 import PPO as cls
     elif algo_class == "BaselinesDDPG":
         cls = BaselinesDDPG
-    elif algo_class == "DemoDDPG":
+    elif algo_class in ("DemoDDPG", "BC"):
         from neurocoach.experiments.seed002_demos import DemoDDPG as cls
     elif algo_class == "SAC":
         from stable_baselines3 import SAC as cls

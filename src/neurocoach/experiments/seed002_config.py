@@ -5,7 +5,11 @@ by OpenAI as the best for training a Fetch 7-DoF robotic arm": OpenAI Baselines'
 ``baselines/her/experiment/config.py`` ``DEFAULT_PARAMS`` for DDPG(+HER) and
 ``baselines/ppo2/defaults.py`` ``mujoco()`` for PPO. Ours adds SAC+HER and TQC+HER with
 rl-baselines3-zoo's Fetch settings (``hyperparams/tqc.yml`` ``FetchPush-v1``, the same
-numbers as ``FetchSlide-v1`` and as the older ``hyperparams/her.yml``).
+numbers as ``FetchSlide-v1`` and as the older ``hyperparams/her.yml``), and two that
+learn from the physics oracle's demonstrations: ``ddpg_her_demo`` (DDPG+HER with a
+demonstration buffer and a Q-filtered behaviour-cloning loss, Nair et al. 2018) and
+``bc`` (behaviour cloning alone: the same actor fitted to the demonstrations, no reward
+and no environment step; ``uses_reward`` False).
 
 :data:`ALGORITHMS` maps an algorithm name to its settings; each setting is a
 ``(value, source)`` pair. :func:`algorithm_settings` returns the values alone.
@@ -48,6 +52,10 @@ _NAIR = ("Nair et al. 2018, Overcoming exploration in RL with demonstrations "
 _HER_INFO = (True, _OURS + ": the HER buffer keeps each step's info (SB3's copy_info_dict), "
              "so relabelled rewards keep the step's penalties and opponent positions, as "
              "compute_reward needs; SB3's default passes empty infos")
+
+_BC_MEASURED = ("stage 3, one-off script on one set of 1000 demonstrations, 100 test "
+                "episodes: 0.74 test success after 20k steps, 0.87 after 60k")
+PRETRAIN_STEPS = 60_000
 
 _EPISODE_STEPS = 80  # PrecisionBall-v0's time limit (actions)
 _GAMMA_HER = 1.0 - 1.0 / _EPISODE_STEPS
@@ -120,6 +128,16 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                                    "2 at 30k steps: 0.33 test success over 100 episodes "
                                    "(README), 0.22 with 200 demos and weight 100")},
     },
+    "bc": {
+        "class": "BC", "her": False, "uses_reward": False,
+        "settings": {**_BASELINES_DDPG,
+                     "buffer_size": (1000, _OURS + ": unused (BC never steps the env)"),
+                     "demo_episodes": (1000, _OURS + ": the same oracle demonstrations as "
+                                       "ddpg_her_demo"),
+                     "demo_relabel": (False, _OURS + ": the demonstrated goals only"),
+                     "pretrain_steps": (PRETRAIN_STEPS, _OURS + ": Adam at the actor's "
+                                        "learning rate, batch 256; " + _BC_MEASURED)},
+    },
     "sac_her": {
         "class": "SAC", "her": True,
         "settings": {
@@ -158,23 +176,28 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
 ALGORITHM_NAMES = tuple(ALGORITHMS)
 HER_ALGORITHMS = tuple(k for k, v in ALGORITHMS.items() if v["her"])
 #: Agents that may learn from EEG rewards: no hindsight relabelling (a relabelled goal
-#: was never shown to the observer, so no decoded outcome exists for it).
-EEG_ALGORITHMS = tuple(k for k, v in ALGORITHMS.items() if not v["her"])
+#: was never shown to the observer, so no decoded outcome exists for it) and a reward
+#: to learn from (behaviour cloning has none).
+EEG_ALGORITHMS = tuple(k for k, v in ALGORITHMS.items()
+                       if not v["her"] and v.get("uses_reward", True))
 
 #: Settings that the small size changes (SAC/TQC's 3 x 512 critics at batch 2048
 #: update about once a second on one CPU core: 2 x 64 at batch 256 as in the zoo's
 #: FetchReach entry keeps small in minutes; 10 demonstrations instead of 1000, which take
-#: about 2 minutes to plan). Nothing else differs from paper.
+#: 6-10 minutes to plan here; 500 steps of behaviour cloning instead of 60k). Nothing else
+#: differs from paper.
 SMALL_OVERRIDES: dict[str, dict[str, Any]] = {
     "sac_her": {"batch_size": 256, "net_arch": [64, 64]},
     "tqc_her": {"batch_size": 256, "net_arch": [64, 64]},
     "ppo": {"n_steps": 256, "batch_size": 64},
     "ddpg_her_demo": {"demo_episodes": 10},
+    "bc": {"demo_episodes": 10, "pretrain_steps": 500},
 }
 
 #: The study's structure: what is trained for which figure or table.
 STUDY: dict[str, Any] = {
-    "stage_algorithms": (["ppo", "ddpg", "ddpg_her", "ddpg_her_demo", "sac_her", "tqc_her"],
+    "stage_algorithms": (["ppo", "ddpg", "ddpg_her", "ddpg_her_demo", "bc", "sac_her",
+                          "tqc_her"],
                          _SEED + " Fig. 3 (PPO, DDPG, DDPG+HER) and ours"),
     "default_condition": ("default:0.1", _SEED + " Section IV default scene, wood 0.1"),
     "table_algorithm": ("ddpg_her", _SEED + " Table I (its final model)"),

@@ -17,6 +17,17 @@ seldom moves the object; :class:`DemoDDPG` adds them to :class:`BaselinesDDPG`:
 Nair et al.'s resets to demonstration states are not used: every episode starts as the
 env's own ``reset`` draws it.
 
+Two options go further than Nair et al. (both off by default):
+
+* ``demo_relabel=False`` keeps the demonstrations in a plain ``DictReplayBuffer``: no
+  hindsight goals, so the BC term only ever asks for the demonstrated action under the
+  goal it was demonstrated for (with relabelling, four in five demonstration samples
+  carry a goal the action was not aimed at);
+* :meth:`DemoDDPG.pretrain` first fits the actor to the demonstrations by behaviour
+  cloning alone (mean squared action error, no Q-filter) while the critic learns their
+  TD targets, as DDPGfD (Vecerik et al. 2017) pre-trains on demonstration data before
+  any interaction, so RL starts from the imitating policy and a critic that has seen it.
+
 Why it exists: with seed 002's settings, DDPG+HER learns stage 1 in a few thousand steps
 and stage 2 not at all in 60k. Its test episodes return exactly -80: the gripper never
 touches the ball, so hindsight relabels every unmoved ball as a success where it lies.
@@ -79,6 +90,48 @@ class DemoDDPG(BaselinesDDPG):
         self.demo_buffer = None
         super().__init__(*args, **kwargs)
 
+    def pretrain(self, gradient_steps: int, batch_size: int | None = None) -> dict[str, float]:
+        """Fit the actor to the demonstrations alone, before any interaction.
+
+        Each step clones a batch of demonstration samples (mean squared action error,
+        no Q-filter) and takes a TD step of the critic on the same batch; the targets
+        follow by Polyak averaging.
+
+        Parameters
+        ----------
+        gradient_steps : int
+            Steps (>= 0); 0 does nothing.
+        batch_size : int, optional
+            Demonstration samples per step (default: the model's ``batch_size``).
+
+        Returns
+        -------
+        dict
+            ``steps`` and the last 100 steps' mean ``bc_loss`` and ``critic_loss``.
+        """
+        gradient_steps = check_int("pretrain_steps", gradient_steps, min_value=0)
+        if self.demo_buffer is None:
+            raise InputError("DemoDDPG has no demonstrations: call attach_demonstrations "
+                             "before pretrain.")
+        n = self.batch_size if batch_size is None else check_int("batch_size", batch_size,
+                                                                 min_value=1)
+        self.policy.set_training_mode(True)
+        bc_losses, critic_losses = [], []
+        for _ in range(gradient_steps):
+            data = self.demo_buffer.sample(n, env=self._vec_normalize_env)
+            critic_losses.append(self._critic_step(data))
+            bc = ((self.actor(data.observations) - data.actions) ** 2).sum(dim=1).mean()
+            self.actor.optimizer.zero_grad()
+            bc.backward()
+            self.actor.optimizer.step()
+            self._update_targets()
+            bc_losses.append(float(bc.item()))
+        self.policy.set_training_mode(False)
+        nan = float("nan")
+        return {"steps": gradient_steps,
+                "bc_loss": float(np.mean(bc_losses[-100:])) if bc_losses else nan,
+                "critic_loss": float(np.mean(critic_losses[-100:])) if critic_losses else nan}
+
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "demo_buffer"]
 
@@ -120,8 +173,9 @@ class DemoDDPG(BaselinesDDPG):
 
 
 def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episodes: int,
-                          seed: int, *, update_normalizer: bool = True) -> dict[str, Any]:
-    """Play ``n_episodes`` oracle episodes into a new HER buffer on ``model``.
+                          seed: int, *, update_normalizer: bool = True,
+                          relabel: bool = True) -> dict[str, Any]:
+    """Play ``n_episodes`` oracle episodes into a new demonstration buffer on ``model``.
 
     Parameters
     ----------
@@ -139,6 +193,9 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
     update_normalizer : bool
         Let the model's ``VecNormalize`` statistics see the demonstrations' observations
         (a fresh run; a resumed one has loaded statistics that already did).
+    relabel : bool
+        A ``HerReplayBuffer`` with the model's HER settings (True), or a plain
+        ``DictReplayBuffer`` whose samples keep the demonstrated goals (False).
 
     Returns
     -------
@@ -146,6 +203,7 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
         ``episodes``, ``transitions`` and the oracle's ``success`` share on them.
     """
     from stable_baselines3 import HerReplayBuffer
+    from stable_baselines3.common.buffers import DictReplayBuffer
 
     n_episodes = check_int("demo_episodes", n_episodes, min_value=1)
     venv = model.get_env()
@@ -155,11 +213,16 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
     oracles = [PhysicsOracle(e) for e in envs]
     seeds = iter(np.random.SeedSequence(seed).generate_state(n_episodes + 2 * n_envs))
     rb = model.replay_buffer
-    buffer = HerReplayBuffer(
-        (n_episodes + n_envs) * (envs[0].time_limit_steps + 1), venv.observation_space,
-        venv.action_space, env=venv, device="cpu", n_envs=n_envs,
-        n_sampled_goal=rb.n_sampled_goal, goal_selection_strategy=rb.goal_selection_strategy,
-        copy_info_dict=rb.copy_info_dict)
+    size = (n_episodes + n_envs) * (envs[0].time_limit_steps + 1)
+    if relabel:
+        buffer = HerReplayBuffer(
+            size, venv.observation_space, venv.action_space, env=venv, device="cpu",
+            n_envs=n_envs, n_sampled_goal=rb.n_sampled_goal,
+            goal_selection_strategy=rb.goal_selection_strategy,
+            copy_info_dict=rb.copy_info_dict)
+    else:
+        buffer = DictReplayBuffer(size, venv.observation_space, venv.action_space,
+                                  device="cpu", n_envs=n_envs)
     norm = model.get_vec_normalize_env()
 
     def start(i: int):
@@ -192,9 +255,10 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
         buffer.add(obs, {k: np.stack([o[k] for o in nxt]) for k in _GOAL_KEYS},
                    np.stack(acts), np.asarray(rews, dtype=np.float32), np.asarray(dones), infos)
         transitions += n_envs
-    with warnings.catch_warnings():  # the env slots' unfinished episodes end here
-        warnings.simplefilter("ignore")
-        buffer.truncate_last_trajectory()
+    if relabel:
+        with warnings.catch_warnings():  # the env slots' unfinished episodes end here
+            warnings.simplefilter("ignore")
+            buffer.truncate_last_trajectory()
     for env in envs:
         env.close()
     model.demo_buffer = buffer

@@ -273,7 +273,8 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
     algo_class, her, settings
         From :mod:`~neurocoach.experiments.seed002_config`.
     total_timesteps : int
-        Transitions to train (all envs together).
+        Transitions to train (all envs together). ``"BC"`` takes none: it is trained on
+        its demonstrations alone (``pretrain_steps`` gradient steps).
     rng_seed : int
         The study's seed; the run's streams are children keyed by its id.
     eval_freq, n_eval_episodes, n_final_episodes, checkpoint_freq : int
@@ -334,13 +335,18 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
                                    her=her, eeg=eeg is not None)
         state = {"evals": [], "train_episodes": [], "train_mark": 0,
                  "next_eval": eval_freq, "next_checkpoint": checkpoint_freq}
-    if algo_class == "DemoDDPG":  # demonstrations are replanned, never checkpointed
+    if algo_class in ("DemoDDPG", "BC"):  # demonstrations are replanned, never checkpointed
         from neurocoach.experiments.seed002_demos import attach_demonstrations
 
         state["demonstrations"] = attach_demonstrations(
             model, spec.stage, spec.condition, int(settings["demo_episodes"]),
             _int_seed(stream_seed(rng_seed, "demo|" + spec.run_id)),
-            update_normalizer=ckpt is None)
+            update_normalizer=ckpt is None,
+            relabel=bool(settings.get("demo_relabel", True)))
+        if ckpt is None and int(settings.get("pretrain_steps", 0)) > 0:
+            t = time.perf_counter()  # a resumed model was saved after its pretraining
+            state["pretrain"] = dict(model.pretrain(int(settings["pretrain_steps"])),
+                                     wall_s=time.perf_counter() - t)
     eval_env = PrecisionBallEnv(**agents.env_kwargs(spec.stage, spec.condition))
     prior_wall = float(state.get("wall_s", 0.0))  # time spent before an interruption
 
@@ -351,10 +357,14 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
     recorder = SuccessRecorder(state, eval_env, eval_base, eval_freq, n_eval_episodes,
                                checkpoint_freq, save=save, advance=advance)
     model.set_logger(Logger(None, []))  # SB3's default makes a /tmp/SB3-* dir per run
-    remaining = int(total_timesteps) - int(model.num_timesteps)
+    # BC learns from the demonstrations alone (its pretraining): no environment step
+    remaining = 0 if algo_class == "BC" else int(total_timesteps) - int(model.num_timesteps)
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=recorder,
                     reset_num_timesteps=ckpt is None)
+    else:
+        recorder.init_callback(model)  # what learn would have done, for the evaluation
+        advance(int(total_timesteps) - int(model.num_timesteps))
     if not state["evals"] or state["evals"][-1]["timesteps"] < model.num_timesteps:
         recorder.evaluate_now()
     save(model, with_buffer=False)  # the final model (the buffer is no longer needed)
@@ -368,7 +378,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         "final_test_success": float(np.mean(succ)), "final_test_successes": succ,
         "final_test_return": float(np.mean(rets)), "n_final_episodes": int(n_final_episodes),
         "wall_s": prior_wall + time.perf_counter() - start, "resumed_from": resumed_from,
-        "demonstrations": state.get("demonstrations"),
+        "demonstrations": state.get("demonstrations"), "pretrain": state.get("pretrain"),
         "seeds": {"model": model_seed, "env": env_seed, "eval_base": eval_base,
                   "final_base": final_base},
     }

@@ -54,7 +54,7 @@ _HER_INFO = (True, _OURS + ": the HER buffer keeps each step's info (SB3's copy_
              "compute_reward needs; SB3's default passes empty infos")
 
 _BC_MEASURED = ("stage 3, one-off script on one set of 1000 demonstrations, 100 test "
-                "episodes: 0.74 test success after 20k steps, 0.87 after 60k")
+                "episodes: 0.74 test success after 20k steps, 0.87 after 60k, 0.82 after 120k")
 PRETRAIN_STEPS = 60_000
 
 _EPISODE_STEPS = 80  # PrecisionBall-v0's time limit (actions)

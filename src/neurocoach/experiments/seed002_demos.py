@@ -95,7 +95,9 @@ class DemoDDPG(BaselinesDDPG):
 
         Each step clones a batch of demonstration samples (mean squared action error,
         no Q-filter) and takes a TD step of the critic on the same batch; the targets
-        follow by Polyak averaging.
+        follow by Polyak averaging. The batch is drawn from ``demo_buffer`` as attached:
+        with hindsight goals when it is a HER buffer (``relabel=True``), so clone from
+        an unrelabelled one.
 
         Parameters
         ----------

@@ -300,3 +300,33 @@ def test_behaviour_cloning_is_not_offered_for_eeg_rewards():
     assert "bc" in cfg.ALGORITHM_NAMES and "bc" not in cfg.EEG_ALGORITHMS
     with pytest.raises(InputError, match="eeg_algorithm"):
         s2.Seed002Config.preset("small", eeg_algorithm="bc").validate()
+
+
+def test_the_normaliser_floors_each_std_as_baselines_norm_eps_does():
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from neurocoach.experiments.seed002_train import normalizer_epsilon
+
+    settings = cfg.algorithm_settings("ddpg_her", "paper")
+    assert settings["norm_eps"] == 0.01
+    eps = normalizer_epsilon(settings)
+    venv = make_vec_env(1, "default:0.1", 1, seed=0)
+    vn = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=5.0, epsilon=eps)
+    rms = vn.obs_rms["observation"]
+    rms.mean[:] = 0.0
+    rms.var[:] = 1e-8  # a ball at rest: std 1e-4
+    rms.var[0] = 0.04  # a moving coordinate: std 0.2
+    rms.var[2] = 1e-4  # where the floor and the std meet: std 0.01
+    obs = {k: np.zeros(r.mean.shape) for k, r in vn.obs_rms.items()}
+    obs["observation"][:3] = 0.01
+    z = vn.normalize_obs(obs)["observation"][:3]
+    # Baselines her/normalizer.py: (x - mean) / max(std, norm_eps)
+    baselines = 0.01 / np.maximum(np.sqrt(rms.var[:3]), 0.01)  # 0.05, 1.0, 1.0
+    np.testing.assert_allclose(z[:2], baselines[:2], rtol=2e-3)
+    assert z[2] == pytest.approx(baselines[2] / np.sqrt(2), rel=1e-5)  # where they meet
+    # SB3's own epsilon would blow the resting ball's 0.01 m up to the clip (5)
+    raw = VecNormalize(make_vec_env(1, "default:0.1", 1, seed=0), norm_obs=True,
+                       norm_reward=False, clip_obs=5.0)
+    raw.obs_rms = vn.obs_rms
+    assert raw.normalize_obs(obs)["observation"][1] == 5.0
+    assert normalizer_epsilon({}) == 1e-8  # SB3's default where a setting has none

@@ -169,6 +169,10 @@ def test_a_pretrained_run_pretrains_once_and_keeps_it_across_a_resume(tmp_path):
     again = train_run(spec, tmp_path / "run", **kwargs)
     assert again["resumed_from"] is not None
     assert again["pretrain"] == first["pretrain"]  # loaded from the checkpoint, not rerun
+    # the normaliser keeps Baselines' std floor (norm_eps 0.01) across the checkpoint
+    vn = VecNormalize.load(str(tmp_path / "run" / "checkpoint" / "vecnormalize.pkl"),
+                           make_vec_env(2, "default:0.1", 2, seed=0))
+    assert vn.epsilon == pytest.approx(0.01 ** 2)
 
 
 def test_bc_learns_the_reach_from_demonstrations_alone_without_an_env_step(tmp_path):

@@ -77,6 +77,8 @@ _BASELINES_DDPG: dict[str, tuple[Any, str]] = {
     "clip_return": (True, _BL_PREP + " clip_return=True: targets clipped to [-1/(1-gamma), 0]"),
     "normalize": (True, _BL_HER + " norm_clip 5 (running mean/std of observations and goals)"),
     "clip_obs": (5.0, _BL_HER + " norm_clip"),
+    "norm_eps": (0.01, _BL_HER + " norm_eps: her/normalizer.py floors each std at 0.01; "
+                 "here SB3 VecNormalize's epsilon, added to the variance, is norm_eps**2"),
     "test_exploration": (False, _SEED + ": no random actions or noise at test"),
 }
 

@@ -103,6 +103,19 @@ def _int_seed(seq: np.random.SeedSequence) -> int:
     return int(seq.generate_state(1, dtype=np.uint32)[0] // 4)  # room for + offsets
 
 
+def normalizer_epsilon(settings: dict[str, Any]) -> float:
+    """SB3 ``VecNormalize``'s ``epsilon`` for a run's settings.
+
+    Baselines' normaliser divides by ``max(std, norm_eps)``; ``VecNormalize`` divides by
+    ``sqrt(var + epsilon)``, so ``epsilon = norm_eps**2`` floors the std the same way
+    (within a factor of ``sqrt(2)`` where the two meet). Without ``norm_eps``: SB3's
+    default (1e-8): a feature that barely varies, such as a resting ball's height
+    (std 1e-4 m), is then blown up to the full clip range.
+    """
+    eps = settings.get("norm_eps")
+    return 1e-8 if eps is None else float(eps) ** 2
+
+
 def evaluate_success(model, vecnorm: VecNormalize | None, env: PrecisionBallEnv,
                      seeds) -> tuple[list[bool], list[float]]:
     """Play one test episode per seed without exploration; successes and returns.
@@ -330,7 +343,8 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         if settings.get("normalize"):
             venv = VecNormalize(venv, norm_obs=True, norm_reward=False,
                                 clip_obs=float(settings["clip_obs"]),
-                                gamma=float(settings["gamma"]))
+                                gamma=float(settings["gamma"]),
+                                epsilon=normalizer_epsilon(settings))
         model = agents.build_model(algo_class, settings, venv, model_seed, total_timesteps,
                                    her=her, eeg=eeg is not None)
         state = {"evals": [], "train_episodes": [], "train_mark": 0,

@@ -27,6 +27,9 @@ Two options go further than Nair et al. (both off by default):
   cloning alone (mean squared action error, no Q-filter) while the critic learns their
   TD targets, as DDPGfD (Vecerik et al. 2017) pre-trains on demonstration data before
   any interaction, so RL starts from the imitating policy and a critic that has seen it.
+  Measured at stage 3, the RL that follows undoes the cloning (0.70 test success at step
+  0, 0.14 after 30k steps; README). The study's ``bc`` is a ``DemoDDPG`` that is only
+  pre-trained (0.71 over 3 seeds at stage 3).
 
 Why it exists: with seed 002's settings, DDPG+HER learns stage 1 in a few thousand steps
 and stage 2 not at all in 60k. Its test episodes return exactly -80: the gripper never
@@ -36,7 +39,9 @@ exploration after the first touch; the README has the numbers. A policy taught b
 planner is imitation plus RL, not RL from scratch, and the results say so
 (``algorithm`` ``ddpg_her_demo``).
 
-Written here: SB3 has no demonstration buffer or BC loss. The update is
+Written here: SB3 has no demonstration buffer or BC loss, and the ``imitation`` library
+(HumanCompatibleAI; BC, DAgger) 1.0.1 pins gymnasium ~0.29 and SB3 ~2.2.1, older than
+this project's. The update is
 :meth:`BaselinesDDPG.train`'s, with two hooks: the batch gains the demonstration samples
 and the actor's loss the BC term.
 """

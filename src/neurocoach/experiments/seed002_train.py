@@ -378,7 +378,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
                     reset_num_timesteps=ckpt is None)
     else:
         recorder.init_callback(model)  # what learn would have done, for the evaluation
-        advance(int(total_timesteps) - int(model.num_timesteps))
+        advance(max(0, int(total_timesteps) - int(model.num_timesteps)))
     if not state["evals"] or state["evals"][-1]["timesteps"] < model.num_timesteps:
         recorder.evaluate_now()
     save(model, with_buffer=False)  # the final model (the buffer is no longer needed)

@@ -253,6 +253,10 @@ def _her_kwargs(settings: dict[str, Any]) -> dict[str, Any]:
                                      "copy_info_dict": bool(settings["her_copy_info"])}}
 
 
+#: Classes that learn from the physics oracle's demonstrations (both are ``DemoDDPG``).
+DEMO_CLASSES = ("DemoDDPG", "BC")
+
+
 def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
                 total_timesteps: int, her: bool, eeg: bool = False):
     """An untrained SB3 model of the study.
@@ -297,10 +301,10 @@ def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
            "train_freq": int(s["train_freq"]), "gradient_steps": int(s["gradient_steps"])}
     if her:
         off.update(_her_kwargs(s))
-    if algo_class in ("BaselinesDDPG", "DemoDDPG", "BC"):
+    if algo_class == "BaselinesDDPG" or algo_class in DEMO_CLASSES:
         gamma = float(s["gamma"])
         cls, extra = BaselinesDDPG, {}
-        if algo_class in ("DemoDDPG", "BC"):
+        if algo_class in DEMO_CLASSES:
             from neurocoach.experiments.seed002_demos import DemoDDPG as cls
         if algo_class == "DemoDDPG":
             extra = {"bc_weight": float(s["bc_weight"]),
@@ -335,7 +339,7 @@ def load_model(algo_class: str, path, venv):
         from stable_baselines3 import PPO as cls
     elif algo_class == "BaselinesDDPG":
         cls = BaselinesDDPG
-    elif algo_class in ("DemoDDPG", "BC"):
+    elif algo_class in DEMO_CLASSES:
         from neurocoach.experiments.seed002_demos import DemoDDPG as cls
     elif algo_class == "SAC":
         from stable_baselines3 import SAC as cls

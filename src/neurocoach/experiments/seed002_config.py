@@ -55,7 +55,6 @@ _HER_INFO = (True, _OURS + ": the HER buffer keeps each step's info (SB3's copy_
 
 _BC_MEASURED = ("stage 3, one-off script on one set of 1000 demonstrations, 100 test "
                 "episodes: 0.74 test success after 20k steps, 0.87 after 60k, 0.82 after 120k")
-PRETRAIN_STEPS = 60_000
 
 _EPISODE_STEPS = 80  # PrecisionBall-v0's time limit (actions)
 _GAMMA_HER = 1.0 - 1.0 / _EPISODE_STEPS
@@ -137,7 +136,7 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                      "demo_episodes": (1000, _OURS + ": the same oracle demonstrations as "
                                        "ddpg_her_demo"),
                      "demo_relabel": (False, _OURS + ": the demonstrated goals only"),
-                     "pretrain_steps": (PRETRAIN_STEPS, _OURS + ": Adam at the actor's "
+                     "pretrain_steps": (60_000, _OURS + ": Adam at the actor's "
                                         "learning rate, batch 256; " + _BC_MEASURED)},
     },
     "sac_her": {

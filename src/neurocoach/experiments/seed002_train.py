@@ -349,7 +349,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
                                    her=her, eeg=eeg is not None)
         state = {"evals": [], "train_episodes": [], "train_mark": 0,
                  "next_eval": eval_freq, "next_checkpoint": checkpoint_freq}
-    if algo_class in ("DemoDDPG", "BC"):  # demonstrations are replanned, never checkpointed
+    if algo_class in agents.DEMO_CLASSES:  # demonstrations are replanned, never checkpointed
         from neurocoach.experiments.seed002_demos import attach_demonstrations
 
         state["demonstrations"] = attach_demonstrations(

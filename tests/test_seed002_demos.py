@@ -11,7 +11,11 @@ from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 from neurocoach._validate import InputError  # noqa: E402
 from neurocoach.experiments import seed002_config as cfg  # noqa: E402
 from neurocoach.experiments.seed002_agents import build_model, load_model, make_vec_env  # noqa: E402
-from neurocoach.experiments.seed002_demos import DemoDDPG, attach_demonstrations  # noqa: E402
+from neurocoach.experiments.seed002_demos import (  # noqa: E402
+    DemoDDPG,
+    attach_demonstrations,
+    play_demonstrations,
+)
 
 
 def _model(stage=2, **overrides):
@@ -37,6 +41,21 @@ def test_demonstrations_are_the_oracles_successful_episodes_and_repeat_by_seed()
     batch = a.demo_buffer.sample(64, env=a.get_vec_normalize_env())
     assert batch.actions.shape == (64, 3)
     assert set(np.unique(batch.rewards.numpy())) <= {0.0, -1.0, -50.0, -51.0}
+
+
+def test_demonstrations_planned_in_workers_are_the_same_episodes():
+    one = play_demonstrations(2, "default:0.1", 3, seed=7)
+    two = play_demonstrations(2, "default:0.1", 3, seed=7, n_workers=2)
+    assert [len(e["actions"]) for e in one] == [len(e["actions"]) for e in two]
+    for a, b in zip(one, two):
+        np.testing.assert_array_equal(a["actions"], b["actions"])
+        np.testing.assert_array_equal(a["obs"]["observation"], b["obs"]["observation"])
+        # each step's next observation is the following step's observation
+        np.testing.assert_array_equal(a["next_obs"]["observation"][:-1],
+                                      a["obs"]["observation"][1:])
+        assert a["dones"][-1] and not a["dones"][:-1].any()
+    with pytest.raises(InputError, match="n_workers"):
+        play_demonstrations(2, "default:0.1", 1, seed=7, n_workers=0)
 
 
 def test_training_without_demonstrations_is_refused():
@@ -148,6 +167,14 @@ def test_pretraining_clones_the_demonstrations_before_any_interaction():
     assert error(model.actor_target) < 0.25 * before  # the target follows by Polyak averaging
     assert any(not th.equal(a, b) for a, b in zip(critic_before, model.critic.parameters()))
     assert model.pretrain(0)["steps"] == 0
+    critic_now = [p.detach().clone() for p in model.critic.parameters()]
+    only_actor = model.pretrain(20, batch_size=64, critic=False)
+    assert only_actor["critic_loss"] is None and only_actor["bc_loss"] > 0
+    assert all(th.equal(a, b) for a, b in zip(critic_now, model.critic.parameters()))
+    lr = model.actor.optimizer.param_groups[0]["lr"]
+    decayed = model.pretrain(20, batch_size=64, lr_decay=True)
+    assert np.isfinite(decayed["bc_loss"])
+    assert model.actor.optimizer.param_groups[0]["lr"] == lr  # restored after the decay
     with pytest.raises(InputError, match="pretrain_steps"):
         model.pretrain(-1)
     with pytest.raises(InputError, match="attach_demonstrations"):
@@ -190,6 +217,7 @@ def test_bc_learns_the_reach_from_demonstrations_alone_without_an_env_step(tmp_p
     assert cloned["timesteps"] == 0 and cloned["train_episodes"] == []
     assert [e["timesteps"] for e in cloned["evals"]] == [0]
     assert cloned["pretrain"]["steps"] == 1500 and untrained["pretrain"] is None
+    assert cloned["pretrain"]["critic_loss"] is None  # BC never trains its critic
     assert cloned["demonstrations"]["episodes"] == 10
     # measured over the 20 final episodes: success 0.85 and return -23 cloned, 0.55 and
     # -103 untrained (the oracle reaches 1.00, a random policy 0.12)

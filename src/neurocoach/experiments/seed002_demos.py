@@ -49,7 +49,6 @@ and the actor's loss the BC term.
 from __future__ import annotations
 
 import logging
-import warnings
 from typing import Any
 
 import numpy as np
@@ -63,7 +62,7 @@ from neurocoach.world.precision_ball_oracle import PhysicsOracle
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["DemoDDPG", "attach_demonstrations"]
+__all__ = ["DemoDDPG", "attach_demonstrations", "play_demonstrations"]
 
 _GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
 
@@ -95,11 +94,12 @@ class DemoDDPG(BaselinesDDPG):
         self.demo_buffer = None
         super().__init__(*args, **kwargs)
 
-    def pretrain(self, gradient_steps: int, batch_size: int | None = None) -> dict[str, float]:
+    def pretrain(self, gradient_steps: int, batch_size: int | None = None,
+                 critic: bool = True, lr_decay: bool = False) -> dict[str, float | None]:
         """Fit the actor to the demonstrations alone, before any interaction.
 
         Each step clones a batch of demonstration samples (mean squared action error,
-        no Q-filter) and takes a TD step of the critic on the same batch; the targets
+        no Q-filter) and, with ``critic``, a TD step of the critic on it; the targets
         follow by Polyak averaging. The batch is drawn from ``demo_buffer`` as attached:
         with hindsight goals when it is a HER buffer (``relabel=True``), so clone from
         an unrelabelled one.
@@ -110,11 +110,18 @@ class DemoDDPG(BaselinesDDPG):
             Steps (>= 0); 0 does nothing.
         batch_size : int, optional
             Demonstration samples per step (default: the model's ``batch_size``).
+        critic : bool
+            Also train the critic (RL follows); False for a policy that is only ever
+            cloned, which halves the cost of a step.
+        lr_decay : bool
+            Lower the actor's learning rate linearly from its own to 1 % of it over the
+            steps (finer fits late on; the rate is restored afterwards).
 
         Returns
         -------
         dict
-            ``steps`` and the last 100 steps' mean ``bc_loss`` and ``critic_loss``.
+            ``steps`` and the last 100 steps' mean ``bc_loss`` and ``critic_loss``
+            (None where no step trained it).
         """
         gradient_steps = check_int("pretrain_steps", gradient_steps, min_value=0)
         if self.demo_buffer is None:
@@ -124,20 +131,27 @@ class DemoDDPG(BaselinesDDPG):
                                                                  min_value=1)
         self.policy.set_training_mode(True)
         bc_losses, critic_losses = [], []
-        for _ in range(gradient_steps):
+        groups = self.actor.optimizer.param_groups
+        lr0 = [g["lr"] for g in groups]
+        for i in range(gradient_steps):
+            if lr_decay:
+                for g, lr in zip(groups, lr0):
+                    g["lr"] = lr * max(1.0 - i / gradient_steps, 0.01)
             data = self.demo_buffer.sample(n, env=self._vec_normalize_env)
-            critic_losses.append(self._critic_step(data))
+            if critic:
+                critic_losses.append(self._critic_step(data))
             bc = ((self.actor(data.observations) - data.actions) ** 2).sum(dim=1).mean()
             self.actor.optimizer.zero_grad()
             bc.backward()
             self.actor.optimizer.step()
             self._update_targets()
             bc_losses.append(float(bc.item()))
+        for g, lr in zip(groups, lr0):
+            g["lr"] = lr
         self.policy.set_training_mode(False)
-        nan = float("nan")
         return {"steps": gradient_steps,
-                "bc_loss": float(np.mean(bc_losses[-100:])) if bc_losses else nan,
-                "critic_loss": float(np.mean(critic_losses[-100:])) if critic_losses else nan}
+                "bc_loss": float(np.mean(bc_losses[-100:])) if bc_losses else None,
+                "critic_loss": float(np.mean(critic_losses[-100:])) if critic_losses else None}
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "demo_buffer"]
@@ -179,15 +193,79 @@ class DemoDDPG(BaselinesDDPG):
         return self.bc_weight * bc
 
 
+def _play_oracle_episodes(kwargs: dict[str, Any], seeds: list[int]) -> list[dict[str, Any]]:
+    """Play one oracle episode per seed (a worker's share); each as stacked arrays.
+
+    Returns
+    -------
+    list of dict
+        Per episode: ``obs`` and ``next_obs`` (dicts of (T, ...) arrays), ``actions``
+        (T, 3) float32, ``rewards`` (T,), ``dones`` (T,), ``infos`` (T dicts),
+        ``success`` (bool); T is the episode's length.
+    """
+    env = PrecisionBallEnv(**kwargs)
+    oracle = PhysicsOracle(env)
+    episodes = []
+    for s in seeds:
+        obs, _ = env.reset(seed=int(s))
+        plan = oracle.plan()
+        seen, nxt, acts, rews, dones, infos = [obs], [], [], [], [], []
+        while True:
+            action = np.asarray(plan.action(env), dtype=np.float32)
+            obs, r, term, trunc, info = env.step(action)
+            acts.append(action)
+            nxt.append(obs)
+            rews.append(r)
+            dones.append(term or trunc)
+            infos.append(dict(info, **{"TimeLimit.truncated": bool(trunc and not term)}))
+            if term or trunc:
+                break
+            seen.append(obs)
+        episodes.append({
+            "obs": {k: np.stack([o[k] for o in seen]) for k in _GOAL_KEYS},
+            "next_obs": {k: np.stack([o[k] for o in nxt]) for k in _GOAL_KEYS},
+            "actions": np.stack(acts), "rewards": np.asarray(rews, dtype=np.float32),
+            "dones": np.asarray(dones), "infos": infos,
+            "success": bool(infos[-1]["is_success"]) and bool(term)})
+    env.close()
+    return episodes
+
+
+def play_demonstrations(stage: int, condition: str, n_episodes: int, seed: int,
+                        n_workers: int = 1) -> list[dict[str, Any]]:
+    """``n_episodes`` oracle episodes, planned in ``n_workers`` processes.
+
+    Episode ``j`` resets with the ``j``-th seed drawn from ``seed``: the same seed gives
+    the same episodes whatever ``n_workers`` is. See :func:`_play_oracle_episodes` for
+    what each episode holds.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    n_episodes = check_int("demo_episodes", n_episodes, min_value=1)
+    n_workers = check_int("n_workers", n_workers, min_value=1)
+    kwargs = env_kwargs(stage, condition)
+    seeds = [int(s) for s in np.random.SeedSequence(seed).generate_state(n_episodes)]
+    if n_workers == 1:
+        return _play_oracle_episodes(kwargs, seeds)
+    # small chunks balance the workers (an episode takes 0.1-1.5 s to plan); forkserver
+    # workers start clean instead of inheriting the trainer's torch threads
+    chunks = [seeds[i:i + 10] for i in range(0, n_episodes, 10)]
+    with ProcessPoolExecutor(max_workers=min(n_workers, len(chunks)),
+                             mp_context=get_context("forkserver")) as pool:
+        parts = pool.map(_play_oracle_episodes, [kwargs] * len(chunks), chunks)
+        return [episode for part in parts for episode in part]
+
+
 def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episodes: int,
                           seed: int, *, update_normalizer: bool = True,
-                          relabel: bool = True) -> dict[str, Any]:
+                          relabel: bool = True, n_workers: int = 1) -> dict[str, Any]:
     """Play ``n_episodes`` oracle episodes into a new demonstration buffer on ``model``.
 
     Parameters
     ----------
     model : DemoDDPG
-        Its env's number of envs, spaces and HER settings are reused.
+        Its env's spaces and HER settings are reused.
     stage : int
         PrecisionBall stage (1-3).
     condition : str
@@ -195,14 +273,17 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
     n_episodes : int
         Completed demonstration episodes (>= 1).
     seed : int
-        Episode ``j`` of env slot ``i`` resets with a seed drawn from this one: the same
-        seed gives the same demonstrations.
+        Episode ``j`` resets with the ``j``-th seed drawn from this one: the same seed
+        gives the same demonstrations.
     update_normalizer : bool
         Let the model's ``VecNormalize`` statistics see the demonstrations' observations
         (a fresh run; a resumed one has loaded statistics that already did).
     relabel : bool
         A ``HerReplayBuffer`` with the model's HER settings (True), or a plain
         ``DictReplayBuffer`` whose samples keep the demonstrated goals (False).
+    n_workers : int
+        Processes that plan the episodes (the oracle's simulated strikes take most of
+        the time: about 0.5 s an episode at stage 3 on one core).
 
     Returns
     -------
@@ -212,64 +293,32 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
     from stable_baselines3 import HerReplayBuffer
     from stable_baselines3.common.buffers import DictReplayBuffer
 
-    n_episodes = check_int("demo_episodes", n_episodes, min_value=1)
+    episodes = play_demonstrations(stage, condition, n_episodes, seed, n_workers)
     venv = model.get_env()
-    n_envs = venv.num_envs
-    kwargs = env_kwargs(stage, condition)
-    envs = [PrecisionBallEnv(**kwargs) for _ in range(n_envs)]
-    oracles = [PhysicsOracle(e) for e in envs]
-    seeds = iter(np.random.SeedSequence(seed).generate_state(n_episodes + 2 * n_envs))
     rb = model.replay_buffer
-    size = (n_episodes + n_envs) * (envs[0].time_limit_steps + 1)
+    size = sum(len(e["actions"]) for e in episodes) + 1
+    # one env slot: the episodes are added one after the other
     if relabel:
         buffer = HerReplayBuffer(
             size, venv.observation_space, venv.action_space, env=venv, device="cpu",
-            n_envs=n_envs, n_sampled_goal=rb.n_sampled_goal,
+            n_envs=1, n_sampled_goal=rb.n_sampled_goal,
             goal_selection_strategy=rb.goal_selection_strategy,
             copy_info_dict=rb.copy_info_dict)
     else:
         buffer = DictReplayBuffer(size, venv.observation_space, venv.action_space,
-                                  device="cpu", n_envs=n_envs)
+                                  device="cpu", n_envs=1)
     norm = model.get_vec_normalize_env()
-
-    def start(i: int):
-        obs, _ = envs[i].reset(seed=int(next(seeds)))
-        return obs, oracles[i].plan()
-
-    state = [start(i) for i in range(n_envs)]
-    episodes = successes = transitions = 0
-    while episodes < n_episodes:
-        obs = {k: np.stack([s[0][k] for s in state]) for k in _GOAL_KEYS}
-        acts, nxt, rews, dones, infos = [], [], [], [], []
-        for i, env in enumerate(envs):
-            action = np.asarray(state[i][1].action(env), dtype=np.float32)
-            o2, r, term, trunc, info = env.step(action)
-            info = dict(info, **{"TimeLimit.truncated": bool(trunc and not term)})
-            acts.append(action)
-            nxt.append(o2)
-            rews.append(r)
-            dones.append(term or trunc)
-            infos.append(info)
-            if term or trunc:
-                episodes += 1
-                successes += int(bool(info["is_success"]) and term)
-                state[i] = start(i)
-            else:
-                state[i] = (o2, state[i][1])
+    for e in episodes:
         if norm is not None and update_normalizer:
             for k in _GOAL_KEYS:
-                norm.obs_rms[k].update(obs[k])
-        buffer.add(obs, {k: np.stack([o[k] for o in nxt]) for k in _GOAL_KEYS},
-                   np.stack(acts), np.asarray(rews, dtype=np.float32), np.asarray(dones), infos)
-        transitions += n_envs
-    if relabel:
-        with warnings.catch_warnings():  # the env slots' unfinished episodes end here
-            warnings.simplefilter("ignore")
-            buffer.truncate_last_trajectory()
-    for env in envs:
-        env.close()
+                norm.obs_rms[k].update(e["obs"][k])
+        for t in range(len(e["actions"])):
+            buffer.add({k: v[t:t + 1] for k, v in e["obs"].items()},
+                       {k: v[t:t + 1] for k, v in e["next_obs"].items()},
+                       e["actions"][t:t + 1], e["rewards"][t:t + 1], e["dones"][t:t + 1],
+                       [e["infos"][t]])
     model.demo_buffer = buffer
-    out = {"episodes": int(episodes), "transitions": int(transitions),
-           "success": successes / max(episodes, 1)}
+    out = {"episodes": len(episodes), "transitions": size - 1,
+           "success": float(np.mean([e["success"] for e in episodes]))}
     logger.info("demonstrations for stage %d (%s): %s", stage, condition, out)
     return out

@@ -356,11 +356,14 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
             model, spec.stage, spec.condition, int(settings["demo_episodes"]),
             _int_seed(stream_seed(rng_seed, "demo|" + spec.run_id)),
             update_normalizer=ckpt is None,
-            relabel=bool(settings.get("demo_relabel", True)))
+            relabel=bool(settings.get("demo_relabel", True)),
+            n_workers=n_envs if subproc else 1)
         if ckpt is None and int(settings.get("pretrain_steps", 0)) > 0:
             t = time.perf_counter()  # a resumed model was saved after its pretraining
-            state["pretrain"] = dict(model.pretrain(int(settings["pretrain_steps"])),
-                                     wall_s=time.perf_counter() - t)
+            fit = model.pretrain(int(settings["pretrain_steps"]),
+                                 critic=algo_class != "BC",  # BC never uses its critic
+                                 lr_decay=bool(settings.get("pretrain_lr_decay", False)))
+            state["pretrain"] = dict(fit, wall_s=time.perf_counter() - t)
     eval_env = PrecisionBallEnv(**agents.env_kwargs(spec.stage, spec.condition))
     prior_wall = float(state.get("wall_s", 0.0))  # time spent before an interruption
 

@@ -190,10 +190,9 @@ EEG_ALGORITHMS = tuple(k for k, v in ALGORITHMS.items()
 
 #: Settings that the small size changes (SAC/TQC's 3 x 512 critics at batch 2048
 #: update about once a second on one CPU core: 2 x 64 at batch 256 as in the zoo's
-#: FetchReach entry keeps small in minutes; 10 demonstrations instead of 1000 (4000 for
-#: bc), which take 6-10 minutes (bc: 17) to plan here; 500 steps of behaviour cloning
-#: instead of 60k). Nothing else
-#: differs from paper.
+#: FetchReach entry keeps small in minutes; 10 demonstrations instead of 1000, which take
+#: 6-10 minutes to plan on one core (bc's 4000: 15 minutes in 2 processes); 500 steps of
+#: behaviour cloning instead of 60k). Nothing else differs from paper.
 SMALL_OVERRIDES: dict[str, dict[str, Any]] = {
     "sac_her": {"batch_size": 256, "net_arch": [64, 64]},
     "tqc_her": {"batch_size": 256, "net_arch": [64, 64]},

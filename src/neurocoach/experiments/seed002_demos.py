@@ -195,15 +195,7 @@ class DemoDDPG(BaselinesDDPG):
 
 
 def _play_oracle_episodes(kwargs: dict[str, Any], seeds: list[int]) -> list[dict[str, Any]]:
-    """Play one oracle episode per seed (a worker's share); each as stacked arrays.
-
-    Returns
-    -------
-    list of dict
-        Per episode: ``obs`` and ``next_obs`` (dicts of (T, ...) arrays), ``actions``
-        (T, 3) float32, ``rewards`` (T,), ``dones`` (T,), ``infos`` (T dicts),
-        ``success`` (bool); T is the episode's length.
-    """
+    """Play one oracle episode per seed (a worker's share): see :func:`play_demonstrations`."""
     env = PrecisionBallEnv(**kwargs)
     oracle = PhysicsOracle(env)
     episodes = []
@@ -236,9 +228,26 @@ def play_demonstrations(stage: int, condition: str, n_episodes: int, seed: int,
                         n_workers: int = 1) -> list[dict[str, Any]]:
     """``n_episodes`` oracle episodes, planned in ``n_workers`` processes.
 
-    Episode ``j`` resets with the ``j``-th seed drawn from ``seed``: the same seed gives
-    the same episodes whatever ``n_workers`` is. See :func:`_play_oracle_episodes` for
-    what each episode holds.
+    Parameters
+    ----------
+    stage : int
+        PrecisionBall stage (1-3).
+    condition : str
+        ``"ball:friction"``.
+    n_episodes : int
+        Episodes (>= 1).
+    seed : int
+        Episode ``j`` resets with the ``j``-th seed drawn from this one: the same seed
+        gives the same episodes whatever ``n_workers`` is.
+    n_workers : int
+        Processes (>= 1); 1 plays them here.
+
+    Returns
+    -------
+    list of dict
+        In seed order. Per episode of T actions: ``obs`` and ``next_obs`` (dicts of
+        (T, ...) arrays), ``actions`` (T, 3) float32, ``rewards`` (T,) float32,
+        ``dones`` (T,) bool, ``infos`` (T step infos) and ``success`` (bool).
     """
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context

@@ -171,10 +171,18 @@ def test_pretraining_clones_the_demonstrations_before_any_interaction():
     only_actor = model.pretrain(20, batch_size=64, critic=False)
     assert only_actor["critic_loss"] is None and only_actor["bc_loss"] > 0
     assert all(th.equal(a, b) for a, b in zip(critic_now, model.critic.parameters()))
-    lr = model.actor.optimizer.param_groups[0]["lr"]
+    opt = model.actor.optimizer
+    lr, step, rates = opt.param_groups[0]["lr"], opt.step, []
+
+    def recording_step(*args, **kwargs):
+        rates.append(opt.param_groups[0]["lr"])
+        return step(*args, **kwargs)
+
+    opt.step = recording_step
     decayed = model.pretrain(20, batch_size=64, lr_decay=True)
     assert np.isfinite(decayed["bc_loss"])
-    assert model.actor.optimizer.param_groups[0]["lr"] == lr  # restored after the decay
+    np.testing.assert_allclose(rates, lr * (1.0 - np.arange(20) / 20))  # linear, to 1/20
+    assert opt.param_groups[0]["lr"] == lr  # restored after the decay
     with pytest.raises(InputError, match="pretrain_steps"):
         model.pretrain(-1)
     with pytest.raises(InputError, match="attach_demonstrations"):

@@ -306,8 +306,9 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
     episodes = play_demonstrations(stage, condition, n_episodes, seed, n_workers)
     venv = model.get_env()
     rb = model.replay_buffer
+    # one env slot: the episodes are added one after the other; one spare row keeps the
+    # buffer from counting as full (a full buffer wraps its write position to 0)
     size = sum(len(e["actions"]) for e in episodes) + 1
-    # one env slot: the episodes are added one after the other
     if relabel:
         buffer = HerReplayBuffer(
             size, venv.observation_space, venv.action_space, env=venv, device="cpu",

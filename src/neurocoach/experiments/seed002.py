@@ -24,8 +24,8 @@ Each run has ``n_seeds`` seeds. Every setting, and where it came from, is in
 steps, 1 seed, stages 1 and 3, Table I on ``boccia:0.4`` and ``bocce:0.4``, EEG at
 accuracies 1.0, 0.8 and 0.6, 5-episode evaluations every 1000 steps, 10 final test
 episodes, 5 anchor episodes; SAC/TQC nets of 2 x 64 at batch 256, PPO rollouts of
-256, 10 demonstrations instead of 1000 and 500 cloning steps instead of 60k: minutes on
-2 cores). A subset is named with ``algorithms``, ``stages`` and
+256, 10 demonstrations instead of 1000 (``bc``: 4000) and 500 cloning steps instead
+of 60k: minutes on 2 cores). A subset is named with ``algorithms``, ``stages`` and
 ``conditions``.
 
 Measured here (2 shared cores, ``nice``, one torch thread): ``small`` took 865 s with

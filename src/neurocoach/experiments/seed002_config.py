@@ -141,7 +141,10 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                                        "strike closer; " + _BC_DATA),
                      "demo_relabel": (False, _OURS + ": the demonstrated goals only"),
                      "pretrain_steps": (60_000, _OURS + ": Adam at the actor's "
-                                        "learning rate, batch 256; " + _BC_MEASURED),
+                                        "learning rate, batch 256; " + _BC_MEASURED
+                                        + "; stage-3 study with 4000 demonstrations: "
+                                        "150k steps gave 0.80 and 0.82 test success "
+                                        "(seeds 0, 1) against 60k's 0.84 and 0.85"),
                      "pretrain_lr_decay": (True, _OURS + ": the learning rate falls "
                                            "linearly to 1 % over the steps; " + _BC_DATA)},
     },

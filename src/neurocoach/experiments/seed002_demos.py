@@ -308,7 +308,8 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
     rb = model.replay_buffer
     # one env slot: the episodes are added one after the other; one spare row keeps the
     # buffer from counting as full (a full buffer wraps its write position to 0)
-    size = sum(len(e["actions"]) for e in episodes) + 1
+    transitions = sum(len(e["actions"]) for e in episodes)
+    size = transitions + 1
     if relabel:
         buffer = HerReplayBuffer(
             size, venv.observation_space, venv.action_space, env=venv, device="cpu",
@@ -329,7 +330,7 @@ def attach_demonstrations(model: DemoDDPG, stage: int, condition: str, n_episode
                        e["actions"][t:t + 1], e["rewards"][t:t + 1], e["dones"][t:t + 1],
                        [e["infos"][t]])
     model.demo_buffer = buffer
-    out = {"episodes": len(episodes), "transitions": size - 1,
+    out = {"episodes": len(episodes), "transitions": transitions,
            "success": float(np.mean([e["success"] for e in episodes]))}
     logger.info("demonstrations for stage %d (%s): %s", stage, condition, out)
     return out

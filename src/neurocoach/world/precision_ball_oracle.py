@@ -14,21 +14,13 @@ one action of size ``s`` along the line, stops, backs off and lifts away. From r
 3 mm the ball leaves at about ``0.87 s`` m/s (:data:`GRIPPER_GAIN_MPS`, measured), so
 the launch speed rises monotonically with ``s``; a secant search on ``s`` (bracketed,
 up to 8 simulated strikes) brings the ball's stop point to 0.02 m short of the jack
-(surfaces), and the aim is turned by the lateral miss of each try. When a ball lies
-across the line to the jack, the same search first aims (up to 6 tries) at a stop
-beside the jack on a line turned away from that ball, by the smallest turn that
-clears it (:meth:`PhysicsOracle._go_around`): the shot then varies smoothly with the
-start and turns to the side a policy can read off the blocker's position, where the
-search from the straight line found cuts on either side. When all that fails a grid
-of 72 aims and strengths looks for a carom or a cut, and 8 more tries refine its
-closest miss. Stage 1: the gripper goes to 0.02 m from the red ball's surface and
-waits.
+(surfaces), and the aim is turned by the lateral miss of each try. When that fails
+(an opponent's ball in the way, mostly) a grid of 72 aims and strengths looks for a
+carom or a cut, and 8 more tries refine its closest miss. Stage 1: the gripper goes
+to 0.02 m from the red ball's surface and waits.
 
 Measured with ``measure_anchors(n_episodes=100, seed=0)`` on the default court
-(stages 1, 2, 3): random policy 12 %, 0 %, 0 %; oracle 100 %, 99 %, 95 %, the same with
-and without the roll past a blocker. On 200 other stage-3 starts (``reset(seed=10000 +
-k)``) both versions win 0.93; 46 of the starts are blocked, and of the 32 blocked ones
-won, the roll past turns 26 away from the blocker (the straight search alone: 18).
+(stages 1, 2, 3): random policy 12 %, 0 %, 0 %; oracle 100 %, 99 %, 95 %.
 """
 
 from __future__ import annotations
@@ -78,10 +70,6 @@ _STILL_MPS = 0.02
 _MOVE_STEPS = 25
 #: Simulated strikes of the secant search before the grid of aims and strengths.
 _SECANT_TRIES = 8
-#: Simulated strikes that roll past a ball across the line, before the straight shot.
-_AROUND_TRIES = 6
-#: Clearance (m) beyond the two radii by which a shot rolls past a blocking ball.
-_AROUND_MARGIN_M = 0.01
 _GRID_ANGLES = tuple(np.round(np.concatenate([[d, -d] for d in np.arange(0.1, 0.61, 0.1)]), 2))
 _GRID_SCALES = (0.3, 0.45, 0.6, 0.75, 0.9, 1.0)
 
@@ -107,12 +95,6 @@ def _strike_rise(u: np.ndarray, radius: float) -> float:
 def _unit(v: np.ndarray) -> np.ndarray:
     n = float(np.linalg.norm(v))
     return v / n if n > 0 else np.array([1.0, 0.0])
-
-
-def _turned(u: np.ndarray, angle: float) -> np.ndarray:
-    """Unit vector ``u`` (2,) turned counter-clockwise by ``angle`` (rad)."""
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([c * u[0] - s * u[1], s * u[0] + c * u[1]])
 
 
 @dataclass
@@ -160,10 +142,9 @@ class PhysicsOracle:
     env : PrecisionBallEnv
         The environment to play (unwrapped or wrapped).
     max_rollouts : int, default 90
-        Simulated strikes per episode, 1-200, spent in order until one succeeds: up
-        to 6 rolling past a ball across the line (when one is), up to 8 for the
-        secant search on the straight line, then a grid of aims (+-0.1 to +-0.6 rad)
-        and strengths (72) and 8 around its closest miss.
+        Simulated strikes per episode, 1-200: up to 8 for the secant search, then a
+        grid of aims (+-0.1 to +-0.6 rad) and strengths (72) and 8 around its
+        closest miss when the straight shot fails.
     """
 
     def __init__(self, env: Any, max_rollouts: int = 90) -> None:
@@ -195,7 +176,9 @@ class PhysicsOracle:
         red = env._active_red
         pos = sim.positions()
         r = sim.radii[red]
-        u = _turned(_unit(pos[0, :2] - pos[red, :2]), angle)
+        u0 = _unit(pos[0, :2] - pos[red, :2])
+        c, s = math.cos(angle), math.sin(angle)
+        u = np.array([c * u0[0] - s * u0[1], s * u0[0] + c * u0[1]])
         pre = pos[red, :2] - u * (r + _finger_reach(u) + _STRIKE_GAP_M)
         z = COURT_TOP_Z + r + _strike_rise(u, r)
         return _Plan(self._waypoints(env, pre, z), np.array([u[0] * scale, u[1] * scale, 0.0]))
@@ -224,67 +207,30 @@ class PhysicsOracle:
                 ok = bool(info["is_success"]) and term
                 return ok, twin.sim.positions()[red].copy(), float(info["distance"])
 
-    def _go_around(self, env: PrecisionBallEnv) -> float | None:
-        """The aim (rad, counter-clockwise from the line to the jack) that rolls the red
-        ball past the nearest ball across that line, on the side away from it.
-
-        A ball blocks when its centre lies ahead of the red ball, short of the jack,
-        less than the two radii plus :data:`_AROUND_MARGIN_M` from the line. The aim is
-        the smallest turn that clears it by that much; it falls to 0 as the blocker
-        moves off the line, so the shot varies smoothly with the start. ``None`` when
-        nothing blocks, or when the turned line would pass too far from the jack to
-        stop next to it.
-        """
+    def _search(self) -> tuple[float, float]:
+        env = self.env
+        snap = env.snapshot()
         sim = env.sim
         red = env._active_red
-        pos, radii, on = sim.positions(), sim.radii, sim.on_court()
-        to_jack = pos[0, :2] - pos[red, :2]
-        length = float(np.linalg.norm(to_jack))
-        u = _unit(to_jack)
-        n = np.array([-u[1], u[0]])
-        nearest = None
-        for i in range(1, len(pos)):
-            if i == red or not on[i]:
-                continue
-            d = pos[i, :2] - pos[red, :2]
-            along, lateral = float(d @ u), float(d @ n)
-            clear = radii[red] + radii[i] + _AROUND_MARGIN_M
-            if 0.0 < along < length and abs(lateral) < clear and (
-                    nearest is None or along < nearest[0]):
-                nearest = (along, lateral, clear)
-        if nearest is None:
-            return None
-        along, lateral, clear = nearest
-        rho = math.hypot(along, lateral)
-        if clear >= rho:
-            return None
-        turn = math.asin(clear / rho) - math.atan2(abs(lateral), along)
-        if length * math.sin(turn) >= env.distance_threshold - _AROUND_MARGIN_M:
-            return None
-        return -turn if lateral >= 0.0 else turn
-
-    def _secant(self, snap, angle: float, scale: float, aim: np.ndarray, start: np.ndarray,
-                steer: bool, tries: int, best: tuple[float, float, float]
-                ) -> tuple[bool, float, float, tuple[float, float, float]]:
-        """Strike from ``snap`` until the red ball stops on ``aim`` (up to ``tries``).
-
-        The strength follows a bracketed secant on the stop point's error along the
-        line from ``start`` to ``aim``; with ``steer`` the aim is also turned by each
-        try's lateral miss. Returns whether a try succeeded, its aim and strength, and
-        the closest miss ``(miss_m, angle, scale)`` so far.
-        """
-        u = _unit(aim - start)
-        dist = float(np.linalg.norm(aim - start))
-        lo = hi = None
-        budget = min(self.rollouts_used + tries, self.max_rollouts)
+        pos = sim.positions()
+        u0 = _unit(pos[0, :2] - pos[red, :2])
+        aim = pos[0, :2] - u0 * (sim.radii[red] + sim.radii[0] + _AIM_GAP_M)
+        dist = float(np.linalg.norm(aim - pos[red, :2]))
+        cfg = env.init_kwargs
+        v0 = launch_speed_for_distance(dist, cfg["friction"], cfg["rolling_resistance"])
+        scale = float(np.clip(v0 / GRIPPER_GAIN_MPS, 0.05, 1.0))
+        angle, lo, hi = 0.0, None, None
+        best = (math.inf, angle, scale)
+        self.rollouts_used = 0
+        budget = min(_SECANT_TRIES, self.max_rollouts)
         while self.rollouts_used < budget:
             self.rollouts_used += 1
             ok, end, _ = self._rollout(snap, angle, scale)
             if ok:
-                return True, angle, scale, best
+                return angle, scale
             err = end[:2] - aim
-            along = float(err @ u)
-            across = float(err @ np.array([-u[1], u[0]]))
+            along = float(err @ u0)
+            across = float(err @ np.array([-u0[1], u0[0]]))
             miss = math.hypot(along, across)
             if miss < best[0]:
                 best = (miss, angle, scale)
@@ -298,52 +244,11 @@ class PhysicsOracle:
                 factor = math.sqrt(dist / max(dist + along, 0.02))
                 scale = scale * float(np.clip(factor, 0.6, 1.6))
             scale = float(np.clip(scale, 0.02, 1.0))
-            if steer:
-                travelled = max(float(np.linalg.norm(end[:2] - start)), 0.05)
-                angle -= math.atan2(across, travelled)
-        return False, angle, scale, best
-
-    def _textbook_scale(self, dist_m: float) -> float:
-        cfg = self.env.init_kwargs
-        v0 = launch_speed_for_distance(dist_m, cfg["friction"], cfg["rolling_resistance"])
-        return float(np.clip(v0 / GRIPPER_GAIN_MPS, 0.05, 1.0))
-
-    def _search(self) -> tuple[float, float]:
-        env = self.env
-        snap = env.snapshot()
-        sim = env.sim
-        red = env._active_red
-        pos = sim.positions()
-        start = pos[red, :2].copy()
-        u0 = _unit(pos[0, :2] - start)
-        stop_gap = sim.radii[red] + sim.radii[0] + _AIM_GAP_M
-        self.rollouts_used = 0
-        best = (math.inf, 0.0, 1.0)
-        # A ball across the line: first roll past it on the side away from it, to stop
-        # beside the jack. The launch leaves the fingers' flat face at an angle of its
-        # own, so each try is steered onto the turned line by its lateral miss.
-        turn = self._go_around(env)
-        if turn is not None:
-            v = _turned(u0, turn)
-            length = float(np.linalg.norm(pos[0, :2] - start))
-            side = length * abs(math.sin(turn))
-            dist = length * math.cos(turn) - math.sqrt(max(stop_gap**2 - side**2, 0.0))
-            aim = start + v * dist
-            ok, a, sc, best = self._secant(snap, turn, self._textbook_scale(dist), aim,
-                                           start, True, _AROUND_TRIES, best)
-            if ok:
-                return a, sc
-        aim = pos[0, :2] - u0 * stop_gap
-        dist = float(np.linalg.norm(aim - start))
-        straight_best = (math.inf, 0.0, 1.0)
-        ok, a, sc, straight_best = self._secant(snap, 0.0, self._textbook_scale(dist), aim,
-                                                start, True, _SECANT_TRIES, straight_best)
-        if ok:
-            return a, sc
-        best = min(best, straight_best)
+            travelled = max(float(np.linalg.norm(end[:2] - pos[red, :2])), 0.05)
+            angle -= math.atan2(across, travelled)
         # The straight shot failed (a ball in the way, the jack out of range): try
         # caroms and cuts on a grid of aims and strengths, then around the closest.
-        centre = straight_best[1]
+        centre = best[1]
         closest = (math.inf, best[1], best[2])
         candidates = [(centre + da, sc) for da in _GRID_ANGLES for sc in _GRID_SCALES]
         refined = False

@@ -8,8 +8,7 @@ episode's start (privileged access no policy has), then plays the best one.
 
 The strike (stages 2 and 3): the gripper goes to 3 mm behind the red ball on the line
 from the jack through the ball, at the ball's centre height (up to 12 mm higher where
-the gripper's wide palm would otherwise land on the ball; over the balls, 0.20 m
-above the court, when the straight way is blocked), waits until it is still, gives
+the gripper's wide palm would otherwise land on the ball), waits until it is still, gives
 one action of size ``s`` along the line, stops, backs off and lifts away. From rest at
 3 mm the ball leaves at about ``0.87 s`` m/s (:data:`GRIPPER_GAIN_MPS`, measured), so
 the launch speed rises monotonically with ``s``; a secant search on ``s`` (bracketed,
@@ -18,6 +17,11 @@ up to 8 simulated strikes) brings the ball's stop point to 0.02 m short of the j
 (an opponent's ball in the way, mostly) a grid of 72 aims and strengths looks for a
 carom or a cut, and 8 more tries refine its closest miss. Stage 1: the gripper goes
 to 0.02 m from the red ball's surface and waits.
+
+A move goes over the balls (up 0.20 m above the court, across, down) when any ball on
+the court lies within 0.035 m of its straight path (surfaces). The red ball itself is
+always that close to the spot 3 mm behind it, so every strike is approached from
+above, and the strikes the study clones all take that path.
 
 Measured with ``measure_anchors(n_episodes=100, seed=0)`` on the default court
 (stages 1, 2, 3): random policy 12 %, 0 %, 0 %; oracle 100 %, 99 %, 95 %.

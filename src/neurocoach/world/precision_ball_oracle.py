@@ -12,16 +12,23 @@ the gripper's wide palm would otherwise land on the ball), waits until it is sti
 one action of size ``s`` along the line, stops, backs off and lifts away. From rest at
 3 mm the ball leaves at about ``0.87 s`` m/s (:data:`GRIPPER_GAIN_MPS`, measured), so
 the launch speed rises monotonically with ``s``; a secant search on ``s`` (bracketed,
-up to 8 simulated strikes) brings the ball's stop point to 0.02 m short of the jack
-(surfaces), and the aim is turned by the lateral miss of each try. When that fails
-(an opponent's ball in the way, mostly) a grid of 72 aims and strengths looks for a
-carom or a cut, and 8 more tries refine its closest miss. Stage 1: the gripper goes
-to 0.02 m from the red ball's surface and waits.
+up to 8 simulated strikes) aims the ball's stop point 0.02 m past the point where it
+would touch the jack (so it reaches the jack), and the aim is turned by the lateral
+miss of each try. When that fails (an opponent's ball in the way, mostly) a grid of 72
+aims and strengths looks for a carom or a cut, and 8 more tries refine its closest
+miss. Stage 1: the gripper goes to 0.02 m from the red ball's surface and waits.
 
 A move goes over the balls (up 0.20 m above the court, across, down) when any ball on
 the court lies within 0.035 m of its straight path (surfaces). The red ball itself is
 always that close to the spot 3 mm behind it, so every strike is approached from
 above, and the strikes the study clones all take that path.
+
+Why past the jack and not short of it: success is the 0.05 m gap held at the end of
+two consecutive actions, so a ball that comes to the jack below about 1 m/s (0.05 m
+per action) wins as it arrives, and one that stops short loses. Replaying winning strikes with their size
+scaled (25 clear stage-3 starts, one-off script): aimed 0.02 m short, x0.90 won 0.44
+of them and x0.95 0.92; aimed 0.02 m past, x0.90 won 0.88 and x0.95 all; x1.05 to
+x1.4 won all either way. A clone that strikes a few percent soft keeps its wins.
 
 Measured with ``measure_anchors(n_episodes=100, seed=0)`` on the default court
 (stages 1, 2, 3): random policy 12 %, 0 %, 0 %; oracle 100 %, 99 %, 95 %.
@@ -63,8 +70,9 @@ _PALM_BOTTOM_M = 0.051
 #: Highest strike above the ball's centre (m): the fingers end 0.0185 m below the
 #: site, and a face that meets the ball near its bottom edge presses it into the court.
 _MAX_STRIKE_RISE_M = 0.012
-#: Surface gap (m) to the jack the strike aims to stop at.
-_AIM_GAP_M = 0.02
+#: Surface gap (m) to the jack at which the strike aims the ball's stop point; negative
+#: is past the point of touching it (see the module docstring).
+_AIM_GAP_M = -0.02
 #: Grip site height (m) above the court for moving over the balls.
 _OVER_HEIGHT_M = 0.20
 #: Position tolerance (m) and speed (m/s) for a move to count as done.

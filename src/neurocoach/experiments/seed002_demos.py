@@ -29,8 +29,8 @@ Two options go further than Nair et al. (both off by default):
   any interaction, so RL starts from the imitating policy and a critic that has seen it.
   Measured at stage 3, the RL that follows undoes the cloning (0.70 test success at step
   0, 0.14 after 30k steps; README). The study's ``bc`` is a ``DemoDDPG`` that is only
-  pre-trained, without its critic (0.83 over 3 seeds at stage 3 from 4000
-  demonstrations; 0.71 from 1000).
+  pre-trained, without its critic (0.84 over 3 seeds at stage 3 from 4000
+  demonstrations, 0.83 before the oracle aimed past the jack; 0.71 from 1000).
 
 Why it exists: with seed 002's settings, DDPG+HER learns stage 1 in a few thousand steps
 and stage 2 not at all in 60k. Its test episodes return exactly -80: the gripper never

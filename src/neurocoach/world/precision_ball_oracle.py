@@ -27,9 +27,9 @@ Why past the jack and not short of it: success is the 0.05 m gap held at the end
 two consecutive actions, so a ball that comes to the jack below about 1 m/s (0.05 m
 per action) wins as it arrives, and one that stops short loses. Replaying winning
 strikes with their size scaled (25 clear stage-3 starts, one-off script): aimed
-0.02 m short, x0.90 won 0.44 of them and x0.95 0.92; aimed 0.02 m past, x0.90 won
-0.88 and x0.95 all; x1.05 to x1.4 won all either way. A clone that strikes a few
-percent soft keeps its wins.
+0.02 m short, x0.90 won 0.44 of them, x0.95 0.92 and x1.05 to x1.4 all; aimed
+0.02 m past, x0.90 won 0.88 and x0.95 to x1.2 all. A clone that strikes a few percent
+soft keeps its wins.
 
 Measured with ``measure_anchors(n_episodes=100, seed=0)`` on the default court
 (stages 1, 2, 3): random policy 12 %, 0 %, 0 %; oracle 100 %, 99 %, 95 %.

@@ -237,6 +237,7 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     assert row["episodes_to_converge"] >= 0
     (anchor,) = data["anchors"]
     assert anchor["stage"] == 1 and 0.0 <= anchor["random_success"] <= 1.0
+    assert anchor["textbook_success"] == anchor["oracle_success"]  # stage 1: one reach
     assert data["seed_reported"]["best"]["test_success_max"] == 0.927
     assert "seed_reported" not in json.dumps(data["results"])
     assert (out / "table1.csv").exists() and (out / "fig5_test_success.png").exists()

@@ -13,6 +13,7 @@ anything is created (``neurocoach``'s entry point prints it as one line, exit 2)
 from __future__ import annotations
 
 import logging
+import math
 import time
 from pathlib import Path
 from typing import Optional
@@ -66,7 +67,8 @@ def results_table(results: dict) -> Table:
     table = Table(title=f"Seed 002 ({results['size']} size): final test success; "
                         "seed's Table I beside (DDPG+HER, stage 3)")
     for col in ("algorithm", "stage", "condition", "seeds", "steps", "test mean",
-                "max after conv.", "episodes to conv.", "random / oracle", "seed max / mean"):
+                "max after conv.", "episodes to conv.", "random / textbook / oracle",
+                "seed max / mean"):
         table.add_column(col)
     for r in results["results"]:
         a = anchors.get((r["stage"], r["condition"]))
@@ -74,7 +76,8 @@ def results_table(results: dict) -> Table:
         table.add_row(r["algorithm"], str(r["stage"]), r["condition"], str(r["seeds"]),
                       str(r["timesteps"]), f"{r['test_success_mean']:.2f}",
                       f"{r['test_success_max']:.2f}", f"{r['episodes_to_converge']:.0f}",
-                      f"{a['random_success']:.2f} / {a['oracle_success']:.2f}" if a else "",
+                      f"{a['random_success']:.2f} / {a.get('textbook_success', math.nan):.2f}"
+                      f" / {a['oracle_success']:.2f}" if a else "",
                       f"{s['test_success_max']:.3f} / {s['test_success_mean']:.3f}" if s else "")
     for r in results["eeg"]["rows"]:
         label = "env reward" if r["eeg_model"] is None else \

@@ -326,9 +326,11 @@ def _anchors(config: Seed002Config, specs: list[RunSpec], rng_seed: int) -> list
         out.append({"stage": stage, "condition": cond, "n_episodes": a.n_episodes,
                     "random_success": a.random_success, "oracle_success": a.oracle_success,
                     "random_return": a.random_return, "oracle_return": a.oracle_return,
+                    "textbook_success": a.textbook_success,
+                    "textbook_return": a.textbook_return,
                     "seed": base, "wall_s": time.perf_counter() - t})
-        logger.info("anchors s%d %s: random %.2f oracle %.2f", stage, cond, a.random_success,
-                    a.oracle_success)
+        logger.info("anchors s%d %s: random %.2f textbook %.2f oracle %.2f", stage, cond,
+                    a.random_success, a.textbook_success, a.oracle_success)
     return out
 
 

@@ -1,4 +1,4 @@
-"""Anchors for PrecisionBall: a random policy and a scripted oracle that plans from the physics.
+"""Anchors for PrecisionBall: a random policy, the textbook shot, and a physics oracle.
 
 The oracle is what a policy could at best do on the same environment: it sees the
 true state, plans a strike with the textbook stopping distance
@@ -31,8 +31,14 @@ strikes with their size scaled (25 clear stage-3 starts, one-off script): aimed
 0.02 m past, x0.90 won 0.88 and x0.95 to x1.2 all. A clone that strikes a few percent
 soft keeps its wins.
 
+The third anchor, the *textbook shot* (``max_rollouts=0``), is the oracle's first guess
+played without simulating anything: straight at the jack, sized by the textbook
+stopping distance. It tells how much of the task the physics alone solves, and so how
+much a learnt policy adds.
+
 Measured with ``measure_anchors(n_episodes=100, seed=0)`` on the default court
-(stages 1, 2, 3): random policy 12 %, 0 %, 0 %; oracle 100 %, 99 %, 95 %.
+(stages 1, 2, 3): random policy 12 %, 0 %, 0 %; textbook shot 100 %, 97 %, 81 %;
+oracle 100 %, 99 %, 95 %.
 """
 
 from __future__ import annotations
@@ -155,14 +161,17 @@ class PhysicsOracle:
     env : PrecisionBallEnv
         The environment to play (unwrapped or wrapped).
     max_rollouts : int, default 90
-        Simulated strikes per episode, 1-200: up to 8 for the secant search, then a
+        Simulated strikes per episode, 0-200: up to 8 for the secant search, then a
         grid of aims (+-0.1 to +-0.6 rad) and strengths (72) and 8 around its
-        closest miss when the straight shot fails.
+        closest miss when the straight shot fails. 0 simulates nothing and plays the
+        first guess: the *textbook shot*, straight at the jack with the size the
+        textbook stopping distance gives (an anchor: what physics does without a
+        simulator and without learning).
     """
 
     def __init__(self, env: Any, max_rollouts: int = 90) -> None:
         self.env: PrecisionBallEnv = env.unwrapped
-        self.max_rollouts = check_int("max_rollouts", max_rollouts, min_value=1, max_value=200)
+        self.max_rollouts = check_int("max_rollouts", max_rollouts, min_value=0, max_value=200)
         self._twin = PrecisionBallEnv(**self.env.init_kwargs)
         self.rollouts_used = 0
 
@@ -350,9 +359,10 @@ class AnchorResult:
     config : dict
         The env's keyword arguments.
     n_episodes : int
-    random_success, oracle_success : float
-        Fractions of episodes that ended in success.
-    random_return, oracle_return : float
+    random_success, textbook_success, oracle_success : float
+        Fractions of episodes that ended in success: uniform random actions, the
+        textbook shot (``PhysicsOracle(max_rollouts=0)``) and the oracle.
+    random_return, textbook_return, oracle_return : float
         Mean episode returns.
     """
 
@@ -362,24 +372,31 @@ class AnchorResult:
     oracle_success: float
     random_return: float
     oracle_return: float
+    textbook_success: float
+    textbook_return: float
 
 
 def measure_anchors(n_episodes: int = 50, seed: int = 0, max_rollouts: int = 90,
                     **env_kwargs: Any) -> AnchorResult:
-    """Random-policy and oracle success on ``PrecisionBallEnv(**env_kwargs)``.
+    """Random-policy, textbook-shot and oracle success on ``PrecisionBallEnv(**env_kwargs)``.
 
-    Both play the same ``n_episodes`` starts (``reset(seed=seed + k)``).
+    All three play the same ``n_episodes`` starts (``reset(seed=seed + k)``).
     """
     n_episodes = check_int("n_episodes", n_episodes, min_value=1, max_value=100_000)
     env = PrecisionBallEnv(**env_kwargs)
     rand = run_random_policy(env, n_episodes, seed)
+    textbook = PhysicsOracle(env, max_rollouts=0)
+    book = [textbook.play(seed=seed + k) for k in range(n_episodes)]
     oracle = PhysicsOracle(env, max_rollouts=max_rollouts)
     orc = [oracle.play(seed=seed + k) for k in range(n_episodes)]
     env.close()
+
+    def mean(rows: list[dict[str, Any]], key: str) -> float:
+        return float(np.mean([r[key] for r in rows]))
+
     return AnchorResult(
         config=dict(env.init_kwargs), n_episodes=n_episodes,
-        random_success=float(np.mean([r["success"] for r in rand])),
-        oracle_success=float(np.mean([r["success"] for r in orc])),
-        random_return=float(np.mean([r["return"] for r in rand])),
-        oracle_return=float(np.mean([r["return"] for r in orc])),
+        random_success=mean(rand, "success"), oracle_success=mean(orc, "success"),
+        random_return=mean(rand, "return"), oracle_return=mean(orc, "return"),
+        textbook_success=mean(book, "success"), textbook_return=mean(book, "return"),
     )

@@ -61,7 +61,7 @@ from neurocoach.world.precision_ball_scene import COURT_TOP_Z
 logger = logging.getLogger(__name__)
 
 __all__ = ["AnchorResult", "GRIPPER_GAIN_MPS", "PhysicsOracle", "measure_anchors",
-           "run_random_policy"]
+           "run_random_policy", "strike_plan", "textbook_size"]
 
 #: Launch speed (m/s) per unit action for a strike from rest 3 mm behind the ball.
 GRIPPER_GAIN_MPS = 0.87
@@ -128,15 +128,19 @@ class _Plan:
     struck: bool = False
 
     def action(self, env: PrecisionBallEnv) -> np.ndarray:
-        sim = env.sim
+        """The next action (3,) on ``env``, from its gripper's true state."""
+        return self.act(env.sim.grip_position(), env.sim.grip_velocities()[0])
+
+    def act(self, grip_m: np.ndarray, grip_velocity_mps: np.ndarray) -> np.ndarray:
+        """The next action (3,) given the grip site's position (3,) and velocity (3,)."""
         if self.phase < len(self.waypoints):
             target = self.waypoints[self.phase]
-            delta = target - sim.grip_position()
-            still = np.linalg.norm(sim.grip_velocities()[0]) < _STILL_MPS
+            delta = target - grip_m
+            still = np.linalg.norm(grip_velocity_mps) < _STILL_MPS
             if (np.linalg.norm(delta) < _MOVE_TOL_M and still) or self.moves >= _MOVE_STEPS:
                 self.phase += 1
                 self.moves = 0
-                return self.action(env)
+                return self.act(grip_m, grip_velocity_mps)
             self.moves += 1
             return np.clip(delta / MAX_GRIPPER_STEP_M, -1.0, 1.0)
         if self.strike is None:
@@ -151,6 +155,78 @@ class _Plan:
         if self.after in (3, 4):
             return np.array([0.0, 0.0, 1.0])
         return np.zeros(3)
+
+
+def _waypoints(grip_m: np.ndarray, balls_m: np.ndarray, ball_radii_m: np.ndarray,
+               end_xy: np.ndarray, z: float) -> list[np.ndarray]:
+    """Straight to ``(end_xy, z)``, or over the balls when one lies near the straight path.
+
+    ``balls_m`` (k, 3) are the balls on the court (their radii (k,)); a ball whose surface
+    comes within 0.035 m of the path from the grip site (3,) sends the move up 0.20 m,
+    across and down.
+    """
+    a, b = grip_m[:2], np.asarray(end_xy, dtype=float)
+    seg = b - a
+    t = np.clip(((balls_m[:, :2] - a) @ seg) / max(seg @ seg, 1e-12), 0.0, 1.0)
+    closest = a + t[:, None] * seg
+    clear = np.linalg.norm(balls_m[:, :2] - closest, axis=1) - ball_radii_m
+    end = np.array([b[0], b[1], z])
+    if not bool(np.any(clear < _FINGER_HALF_XY.max() + 0.02)):
+        return [end]
+    high = COURT_TOP_Z + _OVER_HEIGHT_M
+    return [np.array([a[0], a[1], high]), np.array([b[0], b[1], high]), end]
+
+
+def strike_plan(grip_m: np.ndarray, red_m: np.ndarray, jack_m: np.ndarray,
+                red_radius_m: float, balls_m: np.ndarray, ball_radii_m: np.ndarray,
+                angle_rad: float, size: float) -> _Plan:
+    """The scripted stroke: strike the red ball ``angle_rad`` off the line to the jack.
+
+    Everything it needs is in a policy's observation, so the oracle and a learnt policy
+    (:class:`neurocoach.experiments.seed002_shot.ShotPolicy`) play the same stroke.
+
+    Parameters
+    ----------
+    grip_m, red_m, jack_m : ndarray, shape (3,)
+        Grip site, red ball and jack centres (m).
+    red_radius_m : float
+    balls_m : ndarray, shape (k, 3)
+        Balls on the court the gripper must not sweep through, the red one included.
+    ball_radii_m : ndarray, shape (k,)
+    angle_rad : float
+        Turn of the strike from the line red ball -> jack (counter-clockwise).
+    size : float
+        The strike action's length, (0, 1]: launch speed about ``0.87 * size`` m/s.
+
+    Returns
+    -------
+    _Plan
+        Its ``act(grip_m, grip_velocity_mps)`` gives each step's action.
+    """
+    red_m = np.asarray(red_m, dtype=float)
+    u0 = _unit(np.asarray(jack_m, dtype=float)[:2] - red_m[:2])
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    u = np.array([c * u0[0] - s * u0[1], s * u0[0] + c * u0[1]])
+    r = float(red_radius_m)
+    pre = red_m[:2] - u * (r + _finger_reach(u) + _STRIKE_GAP_M)
+    z = COURT_TOP_Z + r + _strike_rise(u, r)
+    return _Plan(_waypoints(np.asarray(grip_m, dtype=float), np.asarray(balls_m, dtype=float),
+                            np.asarray(ball_radii_m, dtype=float), pre, z),
+                 np.array([u[0] * size, u[1] * size, 0.0]))
+
+
+def textbook_size(red_xy: np.ndarray, jack_xy: np.ndarray, red_radius_m: float,
+                  jack_radius_m: float, friction: float, rolling_resistance: float) -> float:
+    """The strike size that the textbook stopping distance gives (the oracle's first guess).
+
+    The stop point is aimed 0.02 m past touching the jack (:data:`_AIM_GAP_M`); the
+    launch speed for that distance over :data:`GRIPPER_GAIN_MPS`, within [0.05, 1].
+    """
+    red, jack = np.asarray(red_xy, dtype=float)[:2], np.asarray(jack_xy, dtype=float)[:2]
+    aim = jack - _unit(jack - red) * (red_radius_m + jack_radius_m + _AIM_GAP_M)
+    v0 = launch_speed_for_distance(float(np.linalg.norm(aim - red)), friction,
+                                   rolling_resistance)
+    return float(np.clip(v0 / GRIPPER_GAIN_MPS, 0.05, 1.0))
 
 
 class PhysicsOracle:
@@ -174,36 +250,15 @@ class PhysicsOracle:
         self.max_rollouts = check_int("max_rollouts", max_rollouts, min_value=0, max_value=200)
         self._twin = PrecisionBallEnv(**self.env.init_kwargs)
         self.rollouts_used = 0
+        self.last_shot: tuple[float, float] | None = None
 
     # -- plans --------------------------------------------------------------------------
-    def _waypoints(self, env: PrecisionBallEnv, pre_xy: np.ndarray, z: float) -> list[np.ndarray]:
-        sim = env.sim
-        grip = sim.grip_position()
-        pos, radii = sim.positions(), sim.radii
-        on = sim.on_court()
-        a, b = grip[:2], pre_xy
-        seg = b - a
-        t = np.clip(((pos[:, :2] - a) @ seg) / max(seg @ seg, 1e-12), 0.0, 1.0)
-        closest = a + t[:, None] * seg
-        clear = np.linalg.norm(pos[:, :2] - closest, axis=1) - radii
-        blocked = bool(np.any((clear < _FINGER_HALF_XY.max() + 0.02) & on))
-        end = np.array([pre_xy[0], pre_xy[1], z])
-        if not blocked:
-            return [end]
-        high = COURT_TOP_Z + _OVER_HEIGHT_M
-        return [np.array([a[0], a[1], high]), np.array([b[0], b[1], high]), end]
-
     def _strike_plan(self, env: PrecisionBallEnv, angle: float, scale: float) -> _Plan:
         sim = env.sim
-        red = env._active_red
-        pos = sim.positions()
-        r = sim.radii[red]
-        u0 = _unit(pos[0, :2] - pos[red, :2])
-        c, s = math.cos(angle), math.sin(angle)
-        u = np.array([c * u0[0] - s * u0[1], s * u0[0] + c * u0[1]])
-        pre = pos[red, :2] - u * (r + _finger_reach(u) + _STRIKE_GAP_M)
-        z = COURT_TOP_Z + r + _strike_rise(u, r)
-        return _Plan(self._waypoints(env, pre, z), np.array([u[0] * scale, u[1] * scale, 0.0]))
+        on = sim.on_court()
+        pos, red = sim.positions(), env._active_red
+        return strike_plan(sim.grip_position(), pos[red], pos[0], float(sim.radii[red]),
+                           pos[on], sim.radii[on], angle, scale)
 
     def _reach_plan(self, env: PrecisionBallEnv) -> _Plan:
         sim = env.sim
@@ -212,7 +267,9 @@ class PhysicsOracle:
         r = sim.radii[red]
         u = _unit(pos[red, :2] - sim.grip_position()[:2])
         end = pos[red, :2] - u * (r + _finger_reach(u) + 0.02)
-        return _Plan(self._waypoints(env, end, COURT_TOP_Z + r), None)
+        on = sim.on_court()
+        return _Plan(_waypoints(sim.grip_position(), pos[on], sim.radii[on], end,
+                                COURT_TOP_Z + r), None)
 
     # -- search -------------------------------------------------------------------------
     def _rollout(self, snap, angle: float, scale: float) -> tuple[bool, np.ndarray, float]:
@@ -239,8 +296,8 @@ class PhysicsOracle:
         aim = pos[0, :2] - u0 * (sim.radii[red] + sim.radii[0] + _AIM_GAP_M)
         dist = float(np.linalg.norm(aim - pos[red, :2]))
         cfg = env.init_kwargs
-        v0 = launch_speed_for_distance(dist, cfg["friction"], cfg["rolling_resistance"])
-        scale = float(np.clip(v0 / GRIPPER_GAIN_MPS, 0.05, 1.0))
+        scale = textbook_size(pos[red], pos[0], float(sim.radii[red]), float(sim.radii[0]),
+                              cfg["friction"], cfg["rolling_resistance"])
         angle, lo, hi = 0.0, None, None
         best = (math.inf, angle, scale)
         self.rollouts_used = 0
@@ -296,13 +353,17 @@ class PhysicsOracle:
         """The plan for the episode the env has just been reset to.
 
         Returns an object whose ``action(env) -> (3,)`` gives each step's action: a reach
-        at stage 1, otherwise the strike found by simulating from the current state.
+        at stage 1, otherwise the strike found by simulating from the current state,
+        whose aim (rad off the line to the jack) and size are kept in ``last_shot``
+        (None at stage 1).
         """
         env = self.env
         self.rollouts_used = 0
+        self.last_shot = None
         if env.stage == 1:
             return self._reach_plan(env)
         angle, scale = self._search()
+        self.last_shot = (float(angle), float(scale))
         logger.debug("oracle strike: aim %+.3f rad, size %.3f after %d simulated strikes",
                      angle, scale, self.rollouts_used)
         return self._strike_plan(env, angle, scale)

@@ -203,6 +203,7 @@ def test_parse_condition_refuses_bad_balls_and_frictions():
     (["--algos", ","], "--algos"),
     (["--eeg-accuracies", "1.0,0.4"], "--eeg-accuracies"),
     (["--eeg-accuracies", "x"], "--eeg-accuracies"),
+    (["--algos", "shot", "--stages", "1,3"], r"--algos shot runs at stages \[2, 3\] only"),
 ])
 def test_bad_input_is_one_input_error_and_creates_nothing(tmp_path, args, match):
     out = tmp_path / "out"

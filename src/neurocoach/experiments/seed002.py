@@ -174,6 +174,12 @@ class Seed002Config:
             raise InputError("--stages must name at least one stage; got none.")
         for s in self.stages:
             check_int("--stages", s, min_value=1, max_value=3)
+        for a in self.algorithms:
+            allowed = cfg.ALGORITHMS[a].get("stages", (1, 2, 3))
+            bad = sorted(set(self.stages) - set(allowed))
+            if bad:
+                raise InputError(f"--algos {a} runs at stages {list(allowed)} only; got "
+                                 f"--stages {bad[0]}. Name those stages, or run {a} apart.")
         for c in (self.conditions or []) + list(self.table_conditions):
             parse_condition(c)
         check_int("--n-seeds", self.n_seeds, min_value=1, max_value=100)
@@ -457,8 +463,8 @@ def run(directory: Path, config: Seed002Config, rng_seed: int, *, resume: bool =
                                                    "mean after convergence (Table I 'mean')",
             "episodes_to_converge": "training episodes up to convergence, mean over seeds",
             "demonstration_transitions": ("the physics oracle's transitions a run learnt "
-                                          "from (ddpg_her_demo, bc), mean over seeds; not "
-                                          "counted in timesteps"),
+                                          "from (ddpg_her_demo, bc, shot), mean over "
+                                          "seeds; not counted in timesteps"),
             "eeg": "decoder with false_alarm = miss = 1 - accuracy; test on the true outcome",
         },
         "results": rows,

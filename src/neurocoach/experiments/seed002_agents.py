@@ -333,9 +333,20 @@ def build_model(algo_class: str, settings: dict[str, Any], venv, seed: int,
                      f"'BC', 'SAC', 'TQC'; got {algo_class!r}.")
 
 
+def model_file(algo_class: str) -> str:
+    """The saved model's file name in a run's checkpoint directory."""
+    if algo_class == "SHOT":
+        from neurocoach.experiments.seed002_shot import MODEL_FILE
+
+        return MODEL_FILE
+    return "model.zip"
+
+
 def load_model(algo_class: str, path, venv):
     """Load a saved model of ``algo_class`` onto ``venv``."""
-    if algo_class == "PPO":
+    if algo_class == "SHOT":
+        from neurocoach.experiments.seed002_shot import ShotPolicy as cls
+    elif algo_class == "PPO":
         from stable_baselines3 import PPO as cls
     elif algo_class == "BaselinesDDPG":
         cls = BaselinesDDPG

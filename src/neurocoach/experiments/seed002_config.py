@@ -9,7 +9,9 @@ numbers as ``FetchSlide-v1`` and as the older ``hyperparams/her.yml``), and two 
 learn from the physics oracle's demonstrations: ``ddpg_her_demo`` (DDPG+HER with a
 demonstration buffer and a Q-filtered behaviour-cloning loss, Nair et al. 2018) and
 ``bc`` (behaviour cloning alone: the same actor fitted to the demonstrations, no reward
-and no environment step; ``uses_reward`` False).
+and no environment step; ``uses_reward`` False), and ``shot`` (the strike's aim and
+size learnt from the demonstrations, the oracle's stroke playing them; stages 2 and 3,
+``stages``).
 
 :data:`ALGORITHMS` maps an algorithm name to its settings; each setting is a
 ``(value, source)`` pair. :func:`algorithm_settings` returns the values alone.
@@ -56,6 +58,9 @@ _HER_INFO = (True, _OURS + ": the HER buffer keeps each step's info (SB3's copy_
 _BC_MEASURED = ("stage 3, one-off script on one set of 1000 demonstrations, 100 test "
                 "episodes: 0.74 test success after 20k steps, 0.87 after 60k, 0.82 after "
                 "120k")
+_SHOT_MEASURED = ("stage 3, one-off script, 4500 demonstrations, 400 test starts "
+                  "(SeedSequence 999-996, oracle 0.9275): extra trees with leaves of 1 "
+                  "sample 0.8675, of 2 0.865, of 5 0.86; random forest 0.855")
 _BC_DATA = ("stage 3, one-off script, 60k steps, the same 100 test episodes (oracle 0.97 "
             "on them): 1000 demonstrations 0.87 (0.83 with the learning rate decayed), "
             "4000 demonstrations 0.88 (0.90 decayed); 300 gave 0.65 after 20k steps")
@@ -148,6 +153,17 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                      "pretrain_lr_decay": (True, _OURS + ": the learning rate falls "
                                            "linearly to 1 % over the steps; " + _BC_DATA)},
     },
+    "shot": {
+        "class": "SHOT", "her": False, "uses_reward": False, "stages": (2, 3),
+        "settings": {
+            "demo_episodes": (4000, _OURS + ": the oracle's demonstrations, as many as "
+                              "bc's; each gives its first observation and its strike"),
+            "n_estimators": (100, _OURS + ": extra trees; " + _SHOT_MEASURED),
+            "min_samples_leaf": (1, _OURS + ": leaves of one demonstration keep the "
+                                 "oracle's jumps between shots apart; " + _SHOT_MEASURED),
+            "n_envs": (2, _OURS + ": worker processes that plan the demonstrations"),
+        },
+    },
     "sac_her": {
         "class": "SAC", "her": True,
         "settings": {
@@ -202,12 +218,13 @@ SMALL_OVERRIDES: dict[str, dict[str, Any]] = {
     "ppo": {"n_steps": 256, "batch_size": 64},
     "ddpg_her_demo": {"demo_episodes": 10},
     "bc": {"demo_episodes": 10, "pretrain_steps": 500},
+    "shot": {"demo_episodes": 10},
 }
 
 #: The study's structure: what is trained for which figure or table.
 STUDY: dict[str, Any] = {
-    "stage_algorithms": (["ppo", "ddpg", "ddpg_her", "ddpg_her_demo", "bc", "sac_her",
-                          "tqc_her"],
+    "stage_algorithms": (["ppo", "ddpg", "ddpg_her", "ddpg_her_demo", "bc", "shot",
+                          "sac_her", "tqc_her"],
                          _SEED + " Fig. 3 (PPO, DDPG, DDPG+HER) and ours"),
     "default_condition": ("default:0.1", _SEED + " Section IV default scene, wood 0.1"),
     "table_algorithm": ("ddpg_her", _SEED + " Table I (its final model)"),

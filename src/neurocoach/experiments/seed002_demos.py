@@ -219,7 +219,8 @@ def _play_oracle_episodes(kwargs: dict[str, Any], seeds: list[int]) -> list[dict
             "next_obs": {k: np.stack([o[k] for o in nxt]) for k in _GOAL_KEYS},
             "actions": np.stack(acts), "rewards": np.asarray(rews, dtype=np.float32),
             "dones": np.asarray(dones), "infos": infos,
-            "success": bool(infos[-1]["is_success"]) and bool(term)})
+            "success": bool(infos[-1]["is_success"]) and bool(term),
+            "shot": oracle.last_shot})
     env.close()
     return episodes
 
@@ -247,7 +248,9 @@ def play_demonstrations(stage: int, condition: str, n_episodes: int, seed: int,
     list of dict
         In seed order. Per episode of T actions: ``obs`` and ``next_obs`` (dicts of
         (T, ...) arrays), ``actions`` (T, 3) float32, ``rewards`` (T,) float32,
-        ``dones`` (T,) bool, ``infos`` (T step infos) and ``success`` (bool).
+        ``dones`` (T,) bool, ``infos`` (T step infos), ``success`` (bool) and ``shot``
+        (the strike's aim in rad and size, :attr:`PhysicsOracle.last_shot`; None at
+        stage 1).
     """
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context

@@ -37,13 +37,15 @@ def render_gif(job: dict[str, Any]) -> dict[str, Any]:
     if (ckpt / "vecnormalize.pkl").exists():
         vn = VecNormalize.load(str(ckpt / "vecnormalize.pkl"), dummy)
         vn.training = False
-    model = agents.load_model(job["algo_class"], ckpt / "model.zip", vn or dummy)
+    model = agents.load_model(job["algo_class"], ckpt / agents.model_file(job["algo_class"]),
+                              vn or dummy)
     obs, _ = env.reset(seed=int(job["seed"]))
     frames = [env.render()]
-    success = False
-    for _ in range(int(job["frames"]) - 1):
+    success, state = False, None
+    for k in range(int(job["frames"]) - 1):
         o = vn.normalize_obs(obs) if vn is not None else obs
-        action, _ = model.predict(o, deterministic=True)
+        action, state = model.predict(o, state=state, episode_start=np.array([k == 0]),
+                                      deterministic=True)
         obs, _, term, trunc, info = env.step(np.clip(action, -1.0, 1.0))
         frames.append(env.render())
         if term or trunc:

@@ -122,7 +122,7 @@ def evaluate_success(model, vecnorm: VecNormalize | None, env: PrecisionBallEnv,
 
     Parameters
     ----------
-    model : stable_baselines3 model
+    model : stable_baselines3 model, or anything with its ``predict``
     vecnorm : VecNormalize or None
         The training normaliser (its statistics normalise the observations).
     env : PrecisionBallEnv
@@ -133,10 +133,14 @@ def evaluate_success(model, vecnorm: VecNormalize | None, env: PrecisionBallEnv,
     successes, returns = [], []
     for s in seeds:
         obs, _ = env.reset(seed=int(s))
-        total = 0.0
+        total, state, first = 0.0, None, True
         while True:
             o = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
-            action, _ = model.predict(o, deterministic=True)
+            # state and episode_start carry a plan over the episode (ShotPolicy, SB3's
+            # recurrent policies); the other SB3 policies ignore them
+            action, state = model.predict(o, state=state, episode_start=np.array([first]),
+                                          deterministic=True)
+            first = False
             obs, reward, term, trunc, info = env.step(np.clip(action, -1.0, 1.0))
             total += float(reward)
             if term or trunc:
@@ -309,6 +313,14 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
     if done.exists():
         advance(total_timesteps)
         return json.loads(done.read_text())
+    if algo_class == "SHOT":  # no environment step: plan, fit, evaluate
+        from neurocoach.experiments.seed002_shot import train_shot_run
+
+        result = train_shot_run(spec, run_dir, settings, rng_seed, n_eval_episodes,
+                                n_final_episodes,
+                                n_workers=int(settings["n_envs"]) if subproc else 1)
+        advance(total_timesteps)
+        return result
     run_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     model_seed = _int_seed(stream_seed(rng_seed, "model|" + spec.run_id))

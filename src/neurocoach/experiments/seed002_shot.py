@@ -1,0 +1,348 @@
+"""``shot`` (ours): a learnt aim and size for the physics oracle's scripted stroke.
+
+Behaviour cloning (``bc``) regresses every action of every step. The oracle's episodes
+are one stroke each: go over the balls to 3 mm behind the red ball, strike once, back
+off (:func:`~neurocoach.world.precision_ball_oracle.strike_plan`). What changes from one
+start to the next is two numbers, the strike's turn off the line to the jack and its
+size. :class:`ShotPolicy` learns those two from the start's observation and plays the
+same stroke; this is learning the parameters of a motor primitive for a new situation,
+as Kober et al. (2012, "Reinforcement learning to adjust parametrized motor primitives
+to new situations", Autonomous Robots 33) and da Silva et al. (2012, "Learning
+parameterized skills", ICML) do, here from demonstrations instead of rewards.
+
+* Data: the oracle's demonstrations (the same episodes ``bc`` learns from,
+  :func:`~neurocoach.experiments.seed002_demos.play_demonstrations`), each seen through
+  its first observation and its strike (``shot``); the ones the oracle lost are left
+  out. The agent takes no environment step and sees no reward.
+* Inputs (:func:`shot_features`), all from the observation: the line from the red ball
+  to the jack (length, direction), the red ball's position, and the observed blue
+  ball's offsets along and across that line.
+* Targets: the turn (rad) and the size less the textbook size for the start
+  (:func:`~neurocoach.world.precision_ball_oracle.textbook_size`), so a start with
+  nothing to learn asks for (0, 0).
+* Regressor: scikit-learn's ``ExtraTreesRegressor``. On blocked starts the oracle's shot
+  jumps from one start to the next (a cut on either side, a carom); a mean-squared fit
+  of a smooth function averages such targets, and a tree ensemble with leaves of one
+  sample keeps them apart more often. One-off script, stage 3, 4500 demonstrations,
+  400 test starts (SeedSequence 999-996; oracle 0.9275): extra trees 0.8675 (clear
+  starts 1.0, blocked 0.45), random forest 0.855, extra trees with leaves of 5 0.86;
+  the textbook shot 0.8025; ``bc`` from 3000 demonstrations 0.8125 (README).
+
+Written here: no maintained library fits primitive parameters to a Gymnasium env's
+demonstrations; the regression is scikit-learn's, the stroke the oracle's.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from neurocoach._validate import InputError, check_int
+from neurocoach.world.precision_ball_env import OBSERVATION_SLICES, PrecisionBallEnv
+from neurocoach.world.precision_ball_oracle import strike_plan, textbook_size
+from neurocoach.world.precision_ball_physics import ACTION_PERIOD_S
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["FEATURE_NAMES", "MODEL_FILE", "ShotPolicy", "fit_from_demonstrations",
+           "shot_features", "train_shot_run"]
+
+#: The fitted policy's file in a run's checkpoint directory.
+MODEL_FILE = "model.joblib"
+
+#: Columns of :func:`shot_features`.
+FEATURE_NAMES = ("jack_distance_m", "line_x", "line_y", "red_x_m", "red_y_m",
+                 "blue_along_m", "blue_across_m", "blue_along_fraction", "blue_off_line_m",
+                 "blue_seen")
+
+
+def shot_features(observation: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+    """Inputs of the shot regressor, from observations of stages 2 and 3.
+
+    Parameters
+    ----------
+    observation : ndarray, shape (n, 39) or (39,)
+        The env's ``observation`` (the seed's 13 variables).
+    desired_goal : ndarray, shape (n, 3) or (3,)
+        The jack's centre (m).
+
+    Returns
+    -------
+    ndarray, shape (n, 10)
+        :data:`FEATURE_NAMES`: the line red ball -> jack (length in m, unit direction),
+        the red ball's x, y (m), the observed blue ball's offset along and across the
+        line (m), along as a fraction of the length, across unsigned (m), and 1 where a
+        blue ball is on the court (else 0 and its offsets 0).
+    """
+    obs = np.atleast_2d(np.asarray(observation, dtype=float))
+    jack = np.atleast_2d(np.asarray(desired_goal, dtype=float))[:, :2]
+    red = obs[:, OBSERVATION_SLICES["red_pos"]][:, :2]
+    blue = obs[:, OBSERVATION_SLICES["blue_pos"]][:, :2]
+    line = jack - red
+    dist = np.linalg.norm(line, axis=1)
+    u = line / np.maximum(dist, 1e-9)[:, None]
+    seen = np.any(blue != 0.0, axis=1)
+    rel = blue - red
+    along = np.where(seen, np.sum(rel * u, axis=1), 0.0)
+    across = np.where(seen, rel[:, 1] * u[:, 0] - rel[:, 0] * u[:, 1], 0.0)
+    return np.column_stack([dist, u, red, along, across, along / np.maximum(dist, 1e-9),
+                            np.abs(across), seen.astype(float)])
+
+
+class ShotPolicy:
+    """Picks the strike's aim and size from the start; the oracle's stroke plays it.
+
+    Parameters
+    ----------
+    env_kwargs : dict
+        The env's keyword arguments (stage 2 or 3): ball radii, friction and rolling
+        resistance for the textbook size and the stroke.
+    n_estimators : int, default 300
+        Trees of the ``ExtraTreesRegressor`` (1-10000).
+    min_samples_leaf : int, default 1
+        Its smallest leaf (>= 1).
+    random_state : int, default 0
+
+    Notes
+    -----
+    :meth:`predict` has Stable-Baselines3's signature; the stroke is a plan that runs
+    over the episode, so it is returned as ``state`` and must be passed back, with
+    ``episode_start`` True on an episode's first step (as for SB3's recurrent policies).
+    """
+
+    def __init__(self, env_kwargs: dict[str, Any], n_estimators: int = 300,
+                 min_samples_leaf: int = 1, random_state: int = 0) -> None:
+        from sklearn.ensemble import ExtraTreesRegressor
+
+        env = PrecisionBallEnv(**env_kwargs)
+        if env.stage == 1:
+            raise InputError("the shot agent plays strikes: it needs stage 2 or 3; got "
+                             "stage 1.")
+        radii = env.sim.radii
+        self.env_kwargs = dict(env.init_kwargs)
+        self.red_radius_m = float(radii[env._active_red])
+        self.jack_radius_m = float(radii[0])
+        self.blue_radius_m = float(radii[env.sim.blue[0]]) if len(env.sim.blue) else 0.0
+        env.close()
+        self.regressor = ExtraTreesRegressor(
+            n_estimators=check_int("n_estimators", n_estimators, min_value=1,
+                                   max_value=10_000),
+            min_samples_leaf=check_int("min_samples_leaf", min_samples_leaf, min_value=1),
+            random_state=int(random_state))
+        self.n_fitted = 0
+
+    def _textbook(self, observation: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+        red = np.atleast_2d(observation)[:, OBSERVATION_SLICES["red_pos"]]
+        jack = np.atleast_2d(desired_goal)
+        kw = self.env_kwargs
+        return np.array([textbook_size(r, j, self.red_radius_m, self.jack_radius_m,
+                                       kw["friction"], kw["rolling_resistance"])
+                         for r, j in zip(red, jack)])
+
+    def fit(self, observation: np.ndarray, desired_goal: np.ndarray,
+            shots: np.ndarray) -> ShotPolicy:
+        """Fit to demonstrated shots.
+
+        Parameters
+        ----------
+        observation : ndarray, shape (n, 39)
+            First observations of the demonstrations.
+        desired_goal : ndarray, shape (n, 3)
+        shots : ndarray, shape (n, 2)
+            Their strikes: turn off the line to the jack (rad) and size.
+        """
+        obs = np.asarray(observation, dtype=float)
+        shots = np.asarray(shots, dtype=float)
+        if obs.ndim != 2 or len(obs) == 0 or shots.shape != (len(obs), 2):
+            raise InputError(f"fit needs n >= 1 observations (n, 39) and shots (n, 2); got "
+                             f"{obs.shape} and {shots.shape}.")
+        targets = np.column_stack([shots[:, 0],
+                                   shots[:, 1] - self._textbook(obs, desired_goal)])
+        self.regressor.fit(shot_features(obs, desired_goal), targets)
+        self.n_fitted = len(obs)
+        return self
+
+    def shot(self, observation: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+        """The strikes (n, 2) for starts: turn (rad) and size in [0.02, 1]."""
+        if not self.n_fitted:
+            raise RuntimeError("ShotPolicy.fit must come before shot or predict.")
+        obs = np.atleast_2d(np.asarray(observation, dtype=float))
+        turn, extra = self.regressor.predict(shot_features(obs, desired_goal)).T
+        return np.column_stack([turn, np.clip(self._textbook(obs, desired_goal) + extra,
+                                              0.02, 1.0)])
+
+    def _plan(self, observation: np.ndarray, desired_goal: np.ndarray):
+        (turn, size), = self.shot(observation, desired_goal)
+        grip = observation[OBSERVATION_SLICES["grip_pos"]]
+        red = observation[OBSERVATION_SLICES["red_pos"]]
+        blue = observation[OBSERVATION_SLICES["blue_pos"]]
+        balls, radii = [red, desired_goal], [self.red_radius_m, self.jack_radius_m]
+        if np.any(blue != 0.0):
+            balls.append(blue)
+            radii.append(self.blue_radius_m)
+        return strike_plan(grip, red, desired_goal, self.red_radius_m, np.array(balls),
+                           np.array(radii), float(turn), float(size))
+
+    def predict(self, observation: dict[str, np.ndarray], state: Any = None,
+                episode_start: np.ndarray | None = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, Any]:
+        """The action(s) for an observation dict, SB3-style; ``state`` carries the plans.
+
+        Parameters
+        ----------
+        observation : dict
+            ``observation`` (39,) or (n, 39) and ``desired_goal`` (3,) or (n, 3).
+        state : list of plans or None
+            What the previous call returned (None on the first step).
+        episode_start : array_like of bool, shape (n,), optional
+            True where an episode begins (a new plan is made); None means only where
+            ``state`` has none.
+        deterministic : bool
+            Ignored: the policy has no noise.
+
+        Returns
+        -------
+        actions : ndarray of float32, shape (3,) or (n, 3)
+        state : list of plans
+        """
+        obs = np.asarray(observation["observation"], dtype=float)
+        goal = np.asarray(observation["desired_goal"], dtype=float)
+        single = obs.ndim == 1
+        obs, goal = np.atleast_2d(obs), np.atleast_2d(goal)
+        plans = list(state) if state is not None else [None] * len(obs)
+        if len(plans) != len(obs):
+            raise InputError(f"state holds {len(plans)} plans for {len(obs)} observations; "
+                             "pass back what predict returned.")
+        starts = np.zeros(len(obs), bool) if episode_start is None else \
+            np.broadcast_to(np.asarray(episode_start, bool), (len(obs),))
+        actions = np.zeros((len(obs), 3), dtype=np.float32)
+        for i in range(len(obs)):
+            if plans[i] is None or starts[i]:
+                plans[i] = self._plan(obs[i], goal[i])
+            velocity = obs[i, OBSERVATION_SLICES["grip_velp"]] / ACTION_PERIOD_S
+            actions[i] = plans[i].act(obs[i, OBSERVATION_SLICES["grip_pos"]], velocity)
+        return (actions[0] if single else actions), plans
+
+    def save(self, path: str | Path) -> None:
+        """Write the fitted policy (joblib)."""
+        import joblib
+
+        joblib.dump(self, Path(path))
+
+    @staticmethod
+    def load(path: str | Path, env: Any = None, device: str = "cpu") -> ShotPolicy:
+        """Read a policy written by :meth:`save` (``env``, ``device``: SB3's signature,
+        unused)."""
+        import joblib
+
+        policy = joblib.load(Path(path))
+        if not isinstance(policy, ShotPolicy):
+            raise InputError(f"{path} holds a {type(policy).__name__}, not a ShotPolicy.")
+        return policy
+
+
+def fit_from_demonstrations(policy: ShotPolicy, episodes: list[dict[str, Any]]
+                            ) -> dict[str, Any]:
+    """Fit ``policy`` to the oracle's won demonstrations; what it learnt from.
+
+    Parameters
+    ----------
+    episodes : list of dict
+        From :func:`~neurocoach.experiments.seed002_demos.play_demonstrations` (stage 2
+        or 3: each has a ``shot``).
+
+    Returns
+    -------
+    dict
+        ``episodes``, ``transitions`` (all the demonstrations' steps), ``success`` (the
+        oracle's share of wins) and ``fitted`` (won episodes fitted).
+    """
+    won = [e for e in episodes if e["success"] and e["shot"] is not None]
+    if not won:
+        raise InputError(f"none of the {len(episodes)} demonstrations was won; the shot "
+                         "agent needs won ones (more demo_episodes).")
+    policy.fit(np.stack([e["obs"]["observation"][0] for e in won]),
+               np.stack([e["obs"]["desired_goal"][0] for e in won]),
+               np.array([e["shot"] for e in won]))
+    out = {"episodes": len(episodes),
+           "transitions": int(sum(len(e["actions"]) for e in episodes)),
+           "success": float(np.mean([e["success"] for e in episodes])), "fitted": len(won)}
+    logger.info("shot policy fitted: %s", out)
+    return out
+
+
+def train_shot_run(spec, run_dir: Path, settings: dict[str, Any], rng_seed: int,
+                   n_eval_episodes: int, n_final_episodes: int, n_workers: int = 1
+                   ) -> dict[str, Any]:
+    """One ``shot`` run of the study: plan, fit, evaluate; the ``result.json`` of
+    :func:`~neurocoach.experiments.seed002_train.train_run`'s shape.
+
+    The demonstrations and the evaluation episodes are drawn from the same streams as
+    every agent's (``demo|``, ``eval|``, ``final|``); no environment step is taken, so
+    ``timesteps`` is 0 and the curve has one evaluation. A run stopped before its end
+    starts again (nothing is checkpointed before the fitted policy).
+    """
+    import time
+    from dataclasses import asdict
+
+    from neurocoach.experiments.seed002_agents import env_kwargs
+    from neurocoach.experiments.seed002_demos import play_demonstrations
+    from neurocoach.experiments.seed002_train import (
+        _CKPT,
+        RESULT_FILE,
+        _int_seed,
+        _write_json,
+        evaluate_success,
+        stream_seed,
+    )
+
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    kwargs = env_kwargs(spec.stage, spec.condition)
+    model_seed = _int_seed(stream_seed(rng_seed, "model|" + spec.run_id))
+    eval_base = _int_seed(stream_seed(rng_seed, "eval|" + spec.eval_key))
+    final_base = _int_seed(stream_seed(rng_seed, "final|" + spec.eval_key))
+    demo_seed = _int_seed(stream_seed(rng_seed, "demo|" + spec.run_id))
+    policy = ShotPolicy(kwargs, n_estimators=int(settings["n_estimators"]),
+                        min_samples_leaf=int(settings["min_samples_leaf"]),
+                        random_state=model_seed)
+    episodes = play_demonstrations(spec.stage, spec.condition,
+                                   int(settings["demo_episodes"]), demo_seed, n_workers)
+    t = time.perf_counter()
+    demos = fit_from_demonstrations(policy, episodes)
+    fit = {"wall_s": time.perf_counter() - t}
+    del episodes
+    ckpt, tmp = run_dir / _CKPT, run_dir / (_CKPT + ".tmp")
+    tmp.mkdir(exist_ok=True)
+    policy.save(tmp / MODEL_FILE)
+    _write_json(tmp / "state.json", {"timesteps": 0, "demonstrations": demos})
+    if ckpt.exists():
+        import shutil
+
+        shutil.rmtree(ckpt)
+    tmp.rename(ckpt)
+    env = PrecisionBallEnv(**kwargs)
+    succ, rets = evaluate_success(policy, None, env, range(eval_base,
+                                                           eval_base + int(n_eval_episodes)))
+    evals = [{"timesteps": 0, "episodes": 0, "test_success": float(np.mean(succ)),
+              "test_return": float(np.mean(rets)), "train_success": None,
+              "train_return": None}]
+    seeds = range(final_base, final_base + int(n_final_episodes))
+    succ, rets = evaluate_success(policy, None, env, seeds)
+    env.close()
+    result = {
+        "spec": asdict(spec), "run_id": spec.run_id, "timesteps": 0, "evals": evals,
+        "train_episodes": [], "final_test_success": float(np.mean(succ)),
+        "final_test_successes": succ, "final_test_return": float(np.mean(rets)),
+        "n_final_episodes": int(n_final_episodes), "wall_s": time.perf_counter() - start,
+        "resumed_from": None, "demonstrations": demos, "pretrain": fit,
+        "seeds": {"model": model_seed, "demo": demo_seed, "eval_base": eval_base,
+                  "final_base": final_base},
+    }
+    _write_json(run_dir / RESULT_FILE, result)
+    logger.info("%s: final test success %.2f", spec.run_id, result["final_test_success"])
+    return result

@@ -59,8 +59,9 @@ _BC_MEASURED = ("stage 3, one-off script on one set of 1000 demonstrations, 100 
                 "episodes: 0.74 test success after 20k steps, 0.87 after 60k, 0.82 after "
                 "120k")
 _SHOT_MEASURED = ("stage 3, one-off script, 4500 demonstrations, 400 test starts "
-                  "(SeedSequence 999-996, oracle 0.9275): extra trees with leaves of 1 "
-                  "sample 0.8675, of 2 0.865, of 5 0.86; random forest 0.855")
+                  "(SeedSequence 999-996, oracle 0.9275): 300 extra trees with leaves of "
+                  "1 sample 0.8675, of 2 0.865, of 5 0.86; a random forest 0.855; 100 "
+                  "extra trees 0.865")
 _BC_DATA = ("stage 3, one-off script, 60k steps, the same 100 test episodes (oracle 0.97 "
             "on them): 1000 demonstrations 0.87 (0.83 with the learning rate decayed), "
             "4000 demonstrations 0.88 (0.90 decayed); 300 gave 0.65 after 20k steps")

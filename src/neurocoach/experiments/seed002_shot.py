@@ -23,10 +23,15 @@ parameterized skills", ICML) do, here from demonstrations instead of rewards.
 * Regressor: scikit-learn's ``ExtraTreesRegressor``. On blocked starts the oracle's shot
   jumps from one start to the next (a cut on either side, a carom); a mean-squared fit
   of a smooth function averages such targets, and a tree ensemble with leaves of one
-  sample keeps them apart more often. One-off script, stage 3, 4500 demonstrations,
-  400 test starts (SeedSequence 999-996; oracle 0.9275): extra trees 0.8675 (clear
-  starts 1.0, blocked 0.45), random forest 0.855, extra trees with leaves of 5 0.86;
-  the textbook shot 0.8025; ``bc`` from 3000 demonstrations 0.8125 (README).
+  sample keeps them apart more often. One-off scripts, stage 3, 4500 demonstrations,
+  400 test starts (SeedSequence 999-996; oracle 0.9275): 300 extra trees 0.8675
+  (clear starts 1.0, blocked 0.45), with leaves of 5 samples 0.86, a random forest
+  0.855; 100 extra trees (the study's) 0.865, and this class with them 0.8625; the
+  textbook shot 0.8025; ``bc`` from 3000 demonstrations 0.8125 (README).
+
+In the study (stage 3, 3 seeds x 100 final episodes, 4000 demonstrations each):
+0.86 test success (0.88, 0.89, 0.81), ``bc`` 0.84 on the same episodes, the oracle's
+anchor 0.92.
 
 Written here: no maintained library fits primitive parameters to a Gymnasium env's
 demonstrations; the regression is scikit-learn's, the stroke the oracle's.

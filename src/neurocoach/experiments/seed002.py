@@ -179,7 +179,8 @@ class Seed002Config:
             bad = sorted(set(self.stages) - set(allowed))
             if bad:
                 raise InputError(f"--algos {a} runs at stages {list(allowed)} only; got "
-                                 f"--stages {bad[0]}. Name those stages, or run {a} apart.")
+                                 f"--stages {bad[0]}. Leave it out of --stages, or run {a} in a "
+                                 "study of its own.")
         for c in (self.conditions or []) + list(self.table_conditions):
             parse_condition(c)
         check_int("--n-seeds", self.n_seeds, min_value=1, max_value=100)

@@ -291,7 +291,8 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         From :mod:`~neurocoach.experiments.seed002_config`.
     total_timesteps : int
         Transitions to train (all envs together). ``"BC"`` takes none: it is trained on
-        its demonstrations alone (``pretrain_steps`` gradient steps).
+        its demonstrations alone (``pretrain_steps`` gradient steps); nor does
+        ``"SHOT"`` (:func:`~neurocoach.experiments.seed002_shot.train_shot_run`).
     rng_seed : int
         The study's seed; the run's streams are children keyed by its id.
     eval_freq, n_eval_episodes, n_final_episodes, checkpoint_freq : int

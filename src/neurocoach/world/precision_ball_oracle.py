@@ -215,6 +215,13 @@ def strike_plan(grip_m: np.ndarray, red_m: np.ndarray, jack_m: np.ndarray,
                  np.array([u[0] * size, u[1] * size, 0.0]))
 
 
+def _aim_point(red_xy: np.ndarray, jack_xy: np.ndarray, red_radius_m: float,
+               jack_radius_m: float) -> np.ndarray:
+    """Where (x, y) the strike aims the red ball's stop: 0.02 m past touching the jack."""
+    red, jack = np.asarray(red_xy, dtype=float)[:2], np.asarray(jack_xy, dtype=float)[:2]
+    return jack - _unit(jack - red) * (red_radius_m + jack_radius_m + _AIM_GAP_M)
+
+
 def textbook_size(red_xy: np.ndarray, jack_xy: np.ndarray, red_radius_m: float,
                   jack_radius_m: float, friction: float, rolling_resistance: float) -> float:
     """The strike size that the textbook stopping distance gives (the oracle's first guess).
@@ -222,8 +229,8 @@ def textbook_size(red_xy: np.ndarray, jack_xy: np.ndarray, red_radius_m: float,
     The stop point is aimed 0.02 m past touching the jack (:data:`_AIM_GAP_M`); the
     launch speed for that distance over :data:`GRIPPER_GAIN_MPS`, within [0.05, 1].
     """
-    red, jack = np.asarray(red_xy, dtype=float)[:2], np.asarray(jack_xy, dtype=float)[:2]
-    aim = jack - _unit(jack - red) * (red_radius_m + jack_radius_m + _AIM_GAP_M)
+    red = np.asarray(red_xy, dtype=float)[:2]
+    aim = _aim_point(red, jack_xy, red_radius_m, jack_radius_m)
     v0 = launch_speed_for_distance(float(np.linalg.norm(aim - red)), friction,
                                    rolling_resistance)
     return float(np.clip(v0 / GRIPPER_GAIN_MPS, 0.05, 1.0))
@@ -293,7 +300,7 @@ class PhysicsOracle:
         red = env._active_red
         pos = sim.positions()
         u0 = _unit(pos[0, :2] - pos[red, :2])
-        aim = pos[0, :2] - u0 * (sim.radii[red] + sim.radii[0] + _AIM_GAP_M)
+        aim = _aim_point(pos[red], pos[0], float(sim.radii[red]), float(sim.radii[0]))
         dist = float(np.linalg.norm(aim - pos[red, :2]))
         cfg = env.init_kwargs
         scale = textbook_size(pos[red], pos[0], float(sim.radii[red]), float(sim.radii[0]),

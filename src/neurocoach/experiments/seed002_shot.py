@@ -298,20 +298,18 @@ def train_shot_run(spec, run_dir: Path, settings: dict[str, Any], rng_seed: int,
     from neurocoach.experiments.seed002_train import (
         _CKPT,
         RESULT_FILE,
-        _int_seed,
         _write_json,
         evaluate_success,
-        stream_seed,
+        run_seeds,
     )
 
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     kwargs = env_kwargs(spec.stage, spec.condition)
-    model_seed = _int_seed(stream_seed(rng_seed, "model|" + spec.run_id))
-    eval_base = _int_seed(stream_seed(rng_seed, "eval|" + spec.eval_key))
-    final_base = _int_seed(stream_seed(rng_seed, "final|" + spec.eval_key))
-    demo_seed = _int_seed(stream_seed(rng_seed, "demo|" + spec.run_id))
+    streams = run_seeds(rng_seed, spec)
+    model_seed, demo_seed = streams["model"], streams["demo"]
+    eval_base, final_base = streams["eval_base"], streams["final_base"]
     policy = ShotPolicy(kwargs, n_estimators=int(settings["n_estimators"]),
                         min_samples_leaf=int(settings["min_samples_leaf"]),
                         random_state=model_seed)

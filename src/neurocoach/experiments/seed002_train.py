@@ -103,6 +103,15 @@ def _int_seed(seq: np.random.SeedSequence) -> int:
     return int(seq.generate_state(1, dtype=np.uint32)[0] // 4)  # room for + offsets
 
 
+def run_seeds(rng_seed: int, spec: RunSpec) -> dict[str, int]:
+    """A run's integer seeds: ``model``, ``env`` and ``demo`` of its own, ``eval_base``
+    and ``final_base`` shared by every algorithm of its stage, condition and seed."""
+    own = {k: _int_seed(stream_seed(rng_seed, f"{k}|" + spec.run_id))
+           for k in ("model", "env", "demo")}
+    return {**own, **{f"{k}_base": _int_seed(stream_seed(rng_seed, f"{k}|" + spec.eval_key))
+                      for k in ("eval", "final")}}
+
+
 def normalizer_epsilon(settings: dict[str, Any]) -> float:
     """SB3 ``VecNormalize``'s ``epsilon`` for a run's settings.
 
@@ -324,10 +333,9 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         return result
     run_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    model_seed = _int_seed(stream_seed(rng_seed, "model|" + spec.run_id))
-    env_seed = _int_seed(stream_seed(rng_seed, "env|" + spec.run_id))
-    eval_base = _int_seed(stream_seed(rng_seed, "eval|" + spec.eval_key))
-    final_base = _int_seed(stream_seed(rng_seed, "final|" + spec.eval_key))
+    streams = run_seeds(rng_seed, spec)
+    model_seed, env_seed = streams["model"], streams["env"]
+    eval_base, final_base = streams["eval_base"], streams["final_base"]
     eeg = None
     eeg_seq = None
     if spec.eeg_model is not None:
@@ -367,7 +375,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
 
         state["demonstrations"] = attach_demonstrations(
             model, spec.stage, spec.condition, int(settings["demo_episodes"]),
-            _int_seed(stream_seed(rng_seed, "demo|" + spec.run_id)),
+            streams["demo"],
             update_normalizer=ckpt is None,
             relabel=bool(settings.get("demo_relabel", True)),
             n_workers=n_envs if subproc else 1)

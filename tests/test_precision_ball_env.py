@@ -110,6 +110,26 @@ def test_observation_holds_the_seeds_variables_where_documented():
     assert obs1["desired_goal"] == pytest.approx(stage1.sim.positions()[1])
 
 
+@pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value")
+def test_observe_opponents_adds_every_blue_ball_and_changes_nothing_else():
+    seen, plain = PrecisionBallEnv(observe_opponents=True), PrecisionBallEnv()
+    check_env(seen, skip_render_check=True)
+    assert seen.observation_space["opponents"].shape == (6,)
+    assert set(seen.observation_space.spaces) - set(plain.observation_space.spaces) == {
+        "opponents"}
+    a, _ = seen.reset(seed=5)
+    b, _ = plain.reset(seed=5)
+    for _ in range(4):  # the same episode, observed with one key more
+        assert all(np.array_equal(a[k], b[k]) for k in b)
+        np.testing.assert_array_equal(a["opponents"].reshape(2, 3),
+                                      seen.sim.positions()[seen.sim.blue])
+        assert seen.observation_space.contains(a)
+        a, *_ = seen.step(np.array([0.3, -0.2, 0.0]))
+        b, *_ = plain.step(np.array([0.3, -0.2, 0.0]))
+    assert seen.init_kwargs["observe_opponents"] is True
+    assert PrecisionBallEnv(**seen.init_kwargs).observe_opponents
+
+
 def test_thresholds_are_the_seeds_005_m_between_surfaces():
     assert PrecisionBallEnv(stage=3).distance_threshold == pytest.approx(0.05 + 0.11)
     assert PrecisionBallEnv(stage=2, ball="bocce").distance_threshold == pytest.approx(0.13)
@@ -260,6 +280,8 @@ def test_modified_reward_needs_the_red_ball_closer_than_the_opponents():
         ({"stage": 0}, r"^stage must lie in \[1, 3\]; got 0\.$"),
         ({"stage": 4}, r"^stage must lie in \[1, 3\]; got 4\.$"),
         ({"n_opponent": 5}, r"^n_opponent must lie in \[0, 4\]; got 5\.$"),
+        ({"n_opponent": 0, "observe_opponents": True},
+         r"^observe_opponents needs opponent balls; got n_opponent=0 \(set"),
     ],
 )
 def test_bad_constructor_input_raises_one_line_input_error(kwargs, pattern):

@@ -26,6 +26,15 @@ def test_sb3_checker_passes(env_id):
     env.close()
 
 
+def test_sb3_checker_passes_with_every_opponent_observed():
+    env = gymnasium.make(world.PRECISION_BALL_ID, observe_opponents=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=".*Box observation space (minimum|maximum)")
+        check_env(env.unwrapped, warn=True, skip_render_check=True)
+    env.close()
+
+
 def test_ddpg_her_runs_256_steps_and_relabels_with_compute_reward():
     env = gymnasium.make(world.PRECISION_BALL_STAGE_IDS[1])
     model = DDPG(

@@ -92,7 +92,10 @@ multiplied by the action period 0.05 s, as Fetch does: metres or radians per act
 ==  ========================================  =====
 
 "The blue ball" is the opponent's ball closest to the jack (its best); its slots are
-zeros while no blue ball is on the court. The seed's goals are distances (achieved:
+zeros while no blue ball is on the court. ``observe_opponents=True`` (off by default,
+so v0's observation stays the seed's) adds a fourth key, ``opponents``
+(3 n_opponent,): every blue ball's centre (x, y, z per ball), so that a policy can see a ball that
+blocks the way to the jack while another lies closer to it. The seed's goals are distances (achieved:
 the distance to the jack; desired: 0 +- 0.05 m); ours are positions, as in Fetch,
 and the seed's achieved distance is ``norm(achieved_goal - desired_goal)`` (minus the
 radii), its desired 0 is ``achieved_goal == desired_goal``. Positions as goals let
@@ -201,7 +204,7 @@ class PrecisionBallBase(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": round(1.0 / ACTION_PERIOD_S)}
 
     def _setup(self, config: SceneConfig, render_mode: str | None, width: int,
-               height: int) -> None:
+               height: int, observe_opponents: bool = False) -> None:
         if render_mode is not None:
             check_option("render_mode", render_mode, [None, *self.metadata["render_modes"]])
         self.render_mode = render_mode
@@ -211,12 +214,17 @@ class PrecisionBallBase(gym.Env):
                                 max_value=_RENDER_SIZE_RANGE[1])
         self.sim = PrecisionBallSim(config)
         self._n_opp = config.n_blue
+        self.observe_opponents = bool(observe_opponents)
         box = spaces.Box(-np.inf, np.inf, shape=(3,), dtype=np.float64)
-        self.observation_space = spaces.Dict({
+        keys = {
             "observation": spaces.Box(-np.inf, np.inf, shape=(_OBS_SIZE,), dtype=np.float64),
             "achieved_goal": box,
             "desired_goal": box,
-        })
+        }
+        if self.observe_opponents:
+            keys["opponents"] = spaces.Box(-np.inf, np.inf, shape=(3 * self._n_opp,),
+                                           dtype=np.float64)
+        self.observation_space = spaces.Dict(keys)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self._active_red = int(self.sim.red[0])
         self._red_actions = 0
@@ -304,8 +312,12 @@ class PrecisionBallBase(gym.Env):
             obs[30:33] = vel[b] * dt
             obs[36:39] = ang[1] * dt
         achieved, desired = self._goals(pos, grip)
-        return ({"observation": obs, "achieved_goal": achieved.copy(),
-                 "desired_goal": desired.copy()}, pos, on)
+        out = {"observation": obs, "achieved_goal": achieved.copy(),
+               "desired_goal": desired.copy()}
+        if self.observe_opponents:
+            out["opponents"] = np.where(on[self.sim.blue, None], pos[self.sim.blue],
+                                        0.0).ravel()
+        return out, pos, on
 
     # -- touches ----------------------------------------------------------------------
     def _touch_penalty(self, touched: np.ndarray) -> tuple[float, bool, bool]:
@@ -388,6 +400,10 @@ class PrecisionBallEnv(PrecisionBallBase):
     modified_reward : bool, default False
         The seed's modified reward (stages 2 and 3): success only when also at least
         as close to the jack as the opponent's best ball.
+    observe_opponents : bool, default False
+        Add ``"opponents"`` (3 n_opponent,) to the observation: every blue ball's
+        centre (m, x y z per ball, in a fixed order), zeros for a ball off the court. The seed's 13
+        variables show only the blue ball closest to the jack; needs n_opponent >= 1.
     time_limit_steps : int, default 80
         Actions before the episode is truncated, 1-10000.
     render_mode : {None, "rgb_array"}
@@ -404,9 +420,13 @@ class PrecisionBallEnv(PrecisionBallBase):
                  friction: float = DEFAULT_FRICTION,
                  rolling_resistance: float = ROLLING_RESISTANCE, n_opponent: int = 2,
                  modified_reward: bool = False, time_limit_steps: int = TIME_LIMIT_STEPS,
-                 render_mode: str | None = None, width: int = 480, height: int = 480) -> None:
+                 render_mode: str | None = None, width: int = 480, height: int = 480,
+                 observe_opponents: bool = False) -> None:
         self.stage = check_stage(stage)
         n_opponent = check_int("n_opponent", n_opponent, min_value=0, max_value=4)
+        if observe_opponents and n_opponent == 0:
+            raise InputError("observe_opponents needs opponent balls; got n_opponent=0 "
+                             "(set n_opponent to 1-4 or observe_opponents=False).")
         self.modified_reward = bool(modified_reward)
         if self.modified_reward and self.stage == 1:
             raise InputError("modified_reward needs stage 2 or 3 (it compares throws); "
@@ -418,8 +438,9 @@ class PrecisionBallEnv(PrecisionBallBase):
         self.init_kwargs = {"stage": self.stage, "ball": ball, "friction": float(friction),
                             "rolling_resistance": float(rolling_resistance),
                             "n_opponent": n_opponent, "modified_reward": self.modified_reward,
-                            "time_limit_steps": self.time_limit_steps}
-        self._setup(config, render_mode, width, height)
+                            "time_limit_steps": self.time_limit_steps,
+                            "observe_opponents": bool(observe_opponents)}
+        self._setup(config, render_mode, width, height, observe_opponents)
         radii = self.sim.radii
         red_r = float(radii[self._active_red])
         self.distance_threshold = SURFACE_GAP_THRESHOLD_M + red_r + (

@@ -12,6 +12,7 @@ from neurocoach.experiments.seed002_demos import play_demonstrations  # noqa: E4
 from neurocoach.experiments.seed002_shot import (  # noqa: E402
     FEATURE_NAMES,
     ShotPolicy,
+    feature_names,
     fit_from_demonstrations,
     shot_features,
 )
@@ -40,6 +41,61 @@ def test_features_are_the_line_to_the_jack_and_the_blue_ball_on_it():
     obs[15:18] = 0.0  # no blue ball on the court: its slots are zeros
     f = dict(zip(FEATURE_NAMES, shot_features(obs, [1.6, 0.75, 0.455])[0]))
     assert f["blue_seen"] == 0.0 and f["blue_along_m"] == 0.0 and f["blue_across_m"] == 0.0
+
+
+def test_with_every_opponent_seen_the_ball_in_the_way_comes_first():
+    obs = np.zeros(39)
+    obs[9:12] = [1.0, 0.75, 0.455]  # red; the jack at (1.6, 0.75)
+    obs[15:18] = [1.55, 0.95, 0.455]  # the observed blue: nearer the jack, off the line
+    opponents = np.array([1.55, 0.95, 0.455, 1.3, 0.77, 0.455])  # the second is in the way
+    f = dict(zip(feature_names(2), shot_features(obs, [1.6, 0.75, 0.455], opponents)[0]))
+    assert len(f) == 15
+    assert (f["opp0_along_m"], f["opp0_across_m"]) == pytest.approx((0.3, 0.02))
+    assert (f["opp1_along_m"], f["opp1_across_m"]) == pytest.approx((0.55, 0.2))
+    # a ball off the court (zeros) goes last, unseen
+    f = dict(zip(feature_names(2), shot_features(obs, [1.6, 0.75, 0.455],
+                                                 [0, 0, 0, 1.3, 0.77, 0.455])[0]))
+    assert f["opp0_seen"] == 1.0 and f["opp1_seen"] == 0.0 and f["opp1_along_m"] == 0.0
+    # the observed blue ball alone gives the seed observation's columns
+    np.testing.assert_array_equal(shot_features(obs, [1.6, 0.75, 0.455], obs[15:18]),
+                                  shot_features(obs, [1.6, 0.75, 0.455]))
+    with pytest.raises(InputError, match=r"opponents must be \(n, 3 k\)"):
+        shot_features(obs, [1.6, 0.75, 0.455], np.zeros(4))
+
+
+def test_seeing_every_opponent_it_learns_from_and_plays_with_the_opponents_key():
+    plain = play_demonstrations(3, "default:0.1", 3, seed=4)
+    episodes = play_demonstrations(3, "default:0.1", 3, seed=4,
+                                   env_options={"observe_opponents": True})
+    for a, b in zip(plain, episodes):  # the same episodes, one key more
+        assert a["shot"] == b["shot"]
+        np.testing.assert_array_equal(a["actions"], b["actions"])
+        assert b["obs"]["opponents"].shape == (len(b["actions"]), 6)
+    kw = dict(KW, observe_opponents=True)
+    policy = ShotPolicy(kw, n_estimators=5)
+    with pytest.raises(InputError, match="demonstrations carry no 'opponents'"):
+        fit_from_demonstrations(policy, plain)
+    fit_from_demonstrations(policy, episodes)
+    env = PrecisionBallEnv(**kw)
+    seeds = [int(s) for s in np.random.SeedSequence(4).generate_state(3)]
+    wins, _ = evaluate_success(policy, None, env, [s for s, e in zip(seeds, episodes)
+                                                   if e["success"]])
+    assert wins and all(wins)
+    obs = _start(PrecisionBallEnv(**KW), seeds[0])
+    with pytest.raises(InputError, match="the observation has no 'opponents'"):
+        policy.predict(obs)
+
+
+def test_the_size_margin_is_added_to_every_predicted_size():
+    env = PrecisionBallEnv(**KW)
+    data = _textbook_shots(env, range(6))
+    plain = ShotPolicy(KW, n_estimators=5).fit(*data)
+    harder = ShotPolicy(KW, n_estimators=5, size_margin=0.05).fit(*data)
+    a, b = plain.shot(*data[:2]), harder.shot(*data[:2])
+    np.testing.assert_array_equal(a[:, 0], b[:, 0])
+    np.testing.assert_allclose(b[:, 1], np.minimum(a[:, 1] + 0.05, 1.0), atol=1e-12)
+    with pytest.raises(InputError, match=r"size_margin must lie in \[0, 0.2\]; got 0.3"):
+        ShotPolicy(KW, size_margin=0.3)
 
 
 def _textbook_shots(env, seeds):

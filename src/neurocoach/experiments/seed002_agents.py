@@ -66,10 +66,23 @@ def parse_condition(text: str) -> tuple[str, float]:
     return ball, friction
 
 
-def env_kwargs(stage: int, condition: str) -> dict[str, Any]:
-    """Keyword arguments of ``PrecisionBallEnv`` for a stage and a ``ball:friction``."""
+#: Algorithm settings that are ``PrecisionBallEnv`` keyword arguments (how the agent's
+#: env is made), not the agent's own.
+ENV_SETTINGS = ("observe_opponents",)
+
+
+def env_options(settings: dict[str, Any] | None) -> dict[str, Any]:
+    """The env keyword arguments among an algorithm's settings (:data:`ENV_SETTINGS`)."""
+    return {k: settings[k] for k in ENV_SETTINGS if settings and k in settings}
+
+
+def env_kwargs(stage: int, condition: str, settings: dict[str, Any] | None = None
+               ) -> dict[str, Any]:
+    """Keyword arguments of ``PrecisionBallEnv`` for a stage and a ``ball:friction``,
+    with the env options among an algorithm's ``settings`` (:func:`env_options`)."""
     ball, friction = parse_condition(condition)
-    return {"stage": int(stage), "ball": ball, "friction": friction}
+    return {"stage": int(stage), "ball": ball, "friction": friction,
+            **env_options(settings)}
 
 
 def baselines_exploration(actions: np.ndarray, rng: np.random.Generator, random_eps: float,

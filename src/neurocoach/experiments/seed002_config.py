@@ -62,6 +62,11 @@ _SHOT_MEASURED = ("stage 3, one-off script, 4500 demonstrations, 400 test starts
                   "(SeedSequence 999-996, oracle 0.9275): 300 extra trees with leaves of "
                   "1 sample 0.8675, of 2 0.865, of 5 0.86; a random forest 0.855; 100 "
                   "extra trees 0.865")
+_SHOT_SEEN = ("stage 3, one-off script, 600 starts held out of 4500 demonstrations "
+              "(oracle 0.917), fitted on the other 3900: the seed's observation 0.872, "
+              "with a size margin of 0.02 / 0.03 / 0.05 0.878 / 0.882 / 0.883; every "
+              "blue ball seen 0.877, with margins 0.02 / 0.03 / 0.05 / 0.07 / 0.1 "
+              "0.885 / 0.888 / 0.888 / 0.890 / 0.890")
 _BC_DATA = ("stage 3, one-off script, 60k steps, the same 100 test episodes (oracle 0.97 "
             "on them): 1000 demonstrations 0.87 (0.83 with the learning rate decayed), "
             "4000 demonstrations 0.88 (0.90 decayed); 300 gave 0.65 after 20k steps")
@@ -162,6 +167,13 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
             "n_estimators": (100, _OURS + ": extra trees; " + _SHOT_MEASURED),
             "min_samples_leaf": (1, _OURS + ": leaves of one demonstration keep the "
                                  "oracle's jumps between shots apart; " + _SHOT_MEASURED),
+            "observe_opponents": (True, _OURS + ": the env adds every blue ball to the "
+                                  "observation (the seed's shows the one closest to the "
+                                  "jack, and the one in the way may be the other); "
+                                  + _SHOT_SEEN),
+            "size_margin": (0.05, _OURS + ": added to the predicted size, a strike a "
+                            "little too soft stops short, one a little too hard still "
+                            "wins; " + _SHOT_SEEN),
             "n_envs": (2, _OURS + ": worker processes that plan the demonstrations"),
         },
     },

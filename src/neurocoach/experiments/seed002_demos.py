@@ -215,8 +215,8 @@ def _play_oracle_episodes(kwargs: dict[str, Any], seeds: list[int]) -> list[dict
                 break
             seen.append(obs)
         episodes.append({
-            "obs": {k: np.stack([o[k] for o in seen]) for k in _GOAL_KEYS},
-            "next_obs": {k: np.stack([o[k] for o in nxt]) for k in _GOAL_KEYS},
+            "obs": {k: np.stack([o[k] for o in seen]) for k in seen[0]},
+            "next_obs": {k: np.stack([o[k] for o in nxt]) for k in seen[0]},
             "actions": np.stack(acts), "rewards": np.asarray(rews, dtype=np.float32),
             "dones": np.asarray(dones), "infos": infos,
             "success": bool(infos[-1]["is_success"]) and bool(term),
@@ -226,7 +226,8 @@ def _play_oracle_episodes(kwargs: dict[str, Any], seeds: list[int]) -> list[dict
 
 
 def play_demonstrations(stage: int, condition: str, n_episodes: int, seed: int,
-                        n_workers: int = 1) -> list[dict[str, Any]]:
+                        n_workers: int = 1, env_options: dict[str, Any] | None = None
+                        ) -> list[dict[str, Any]]:
     """``n_episodes`` oracle episodes, planned in ``n_workers`` processes.
 
     Parameters
@@ -242,12 +243,15 @@ def play_demonstrations(stage: int, condition: str, n_episodes: int, seed: int,
         gives the same episodes whatever ``n_workers`` is.
     n_workers : int
         Processes (>= 1); 1 plays them here.
+    env_options : dict, optional
+        More ``PrecisionBallEnv`` keyword arguments (``observe_opponents``); they
+        change what is observed, not the episodes.
 
     Returns
     -------
     list of dict
         In seed order. Per episode of T actions: ``obs`` and ``next_obs`` (dicts of
-        (T, ...) arrays), ``actions`` (T, 3) float32, ``rewards`` (T,) float32,
+        (T, ...) arrays, one per observation key), ``actions`` (T, 3) float32, ``rewards`` (T,) float32,
         ``dones`` (T,) bool, ``infos`` (T step infos), ``success`` (bool) and ``shot``
         (the strike's aim in rad and size, :attr:`PhysicsOracle.last_shot`; None at
         stage 1).
@@ -257,7 +261,7 @@ def play_demonstrations(stage: int, condition: str, n_episodes: int, seed: int,
 
     n_episodes = check_int("demo_episodes", n_episodes, min_value=1)
     n_workers = check_int("n_workers", n_workers, min_value=1)
-    kwargs = env_kwargs(stage, condition)
+    kwargs = {**env_kwargs(stage, condition), **(env_options or {})}
     seeds = [int(s) for s in np.random.SeedSequence(seed).generate_state(n_episodes)]
     if n_workers == 1:
         return _play_oracle_episodes(kwargs, seeds)

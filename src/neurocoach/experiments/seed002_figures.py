@@ -204,7 +204,10 @@ def write_gif(directory: Path, results, frames: int = 81, size: int = 200,
 
     algo = run["spec"]["algo"]
     ckpt = directory / "runs" / run["run_id"] / "checkpoint"
+    from neurocoach.experiments.seed002_agents import env_options
+
     job = {"algo_class": cfg.ALGORITHMS[algo]["class"], "checkpoint": str(ckpt),
+           "env_options": env_options(cfg.algorithm_settings(algo)),
            "stage": run["spec"]["stage"], "condition": run["spec"]["condition"],
            "seed": int(run["seeds"]["final_base"]), "frames": frames, "size": size,
            "out": str(directory / "policy.gif")}

@@ -29,7 +29,7 @@ def render_gif(job: dict[str, Any]) -> dict[str, Any]:
     from neurocoach.world.precision_ball_env import PrecisionBallEnv
 
     ckpt = Path(job["checkpoint"])
-    kwargs = agents.env_kwargs(job["stage"], job["condition"])
+    kwargs = agents.env_kwargs(job["stage"], job["condition"], job.get("env_options"))
     env = PrecisionBallEnv(**kwargs, render_mode="rgb_array", width=job["size"],
                            height=job["size"])
     dummy = DummyVecEnv([lambda: PrecisionBallEnv(**kwargs)])

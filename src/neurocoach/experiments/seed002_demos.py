@@ -251,10 +251,10 @@ def play_demonstrations(stage: int, condition: str, n_episodes: int, seed: int,
     -------
     list of dict
         In seed order. Per episode of T actions: ``obs`` and ``next_obs`` (dicts of
-        (T, ...) arrays, one per observation key), ``actions`` (T, 3) float32, ``rewards`` (T,) float32,
-        ``dones`` (T,) bool, ``infos`` (T step infos), ``success`` (bool) and ``shot``
-        (the strike's aim in rad and size, :attr:`PhysicsOracle.last_shot`; None at
-        stage 1).
+        (T, ...) arrays, one per observation key), ``actions`` (T, 3) float32,
+        ``rewards`` (T,) float32, ``dones`` (T,) bool, ``infos`` (T step infos),
+        ``success`` (bool) and ``shot`` (the strike's aim in rad and size,
+        :attr:`PhysicsOracle.last_shot`; None at stage 1).
     """
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context

@@ -94,11 +94,13 @@ multiplied by the action period 0.05 s, as Fetch does: metres or radians per act
 "The blue ball" is the opponent's ball closest to the jack (its best); its slots are
 zeros while no blue ball is on the court. ``observe_opponents=True`` (off by default,
 so v0's observation stays the seed's) adds a fourth key, ``opponents``
-(3 n_opponent,): every blue ball's centre (x, y, z per ball), so that a policy can see a ball that
-blocks the way to the jack while another lies closer to it. The seed's goals are distances (achieved:
-the distance to the jack; desired: 0 +- 0.05 m); ours are positions, as in Fetch,
-and the seed's achieved distance is ``norm(achieved_goal - desired_goal)`` (minus the
-radii), its desired 0 is ``achieved_goal == desired_goal``. Positions as goals let
+(3 n_opponent,): every blue ball's centre (x, y, z per ball), so that a policy can see
+a ball that blocks the way to the jack while another lies closer to it.
+
+The seed's goals are distances (achieved: the distance to the jack; desired: 0 +- 0.05
+m); ours are positions, as in Fetch, and the seed's achieved distance is
+``norm(achieved_goal - desired_goal)`` (minus the radii), its desired 0 is
+``achieved_goal == desired_goal``. Positions as goals let
 hindsight relabelling substitute any reached position as a goal.
 
 Rendering: ``render_mode="rgb_array"`` gives (height, width, 3) uint8 frames from

@@ -210,8 +210,8 @@ class ShotPolicy:
     def _features(self, observation: np.ndarray, desired_goal: np.ndarray,
                   opponents: np.ndarray | None) -> np.ndarray:
         if self.observe_opponents and opponents is None:
-            raise InputError("this shot policy reads every opponent ball: pass the "
-                             "observation's 'opponents' (an env made with "
+            raise InputError("this shot policy reads every opponent ball, and the "
+                             "observation has no 'opponents' (make the env with "
                              "observe_opponents=True).")
         return shot_features(observation, desired_goal,
                              opponents if self.observe_opponents else None)
@@ -292,13 +292,9 @@ class ShotPolicy:
         goal = np.asarray(observation["desired_goal"], dtype=float)
         single = obs.ndim == 1
         obs, goal = np.atleast_2d(obs), np.atleast_2d(goal)
-        opp = None
-        if self.observe_opponents:
-            if "opponents" not in observation:
-                raise InputError("this shot policy reads every opponent ball: the "
-                                 "observation has no 'opponents' (make the env with "
-                                 "observe_opponents=True).")
-            opp = np.atleast_2d(np.asarray(observation["opponents"], dtype=float))
+        opp = observation.get("opponents") if self.observe_opponents else None
+        if opp is not None:
+            opp = np.atleast_2d(np.asarray(opp, dtype=float))
         plans = list(state) if state is not None else [None] * len(obs)
         if len(plans) != len(obs):
             raise InputError(f"state holds {len(plans)} plans for {len(obs)} observations; "

@@ -226,6 +226,7 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     out = tmp_path / "study"
     result = runner.invoke(app, TINY + ["--seed", "3", "--out", str(out)])
     assert result.exit_code == 0, result.output
+    assert "random / textbook / oracle" in result.output  # not a terminal: not squeezed
     data = json.loads((out / "seed002.json").read_text())
     assert data["rng_seed"] == 3 and data["size"] == "small"
     assert {"results", "anchors", "config", "versions", "seed_reported", "eeg"} <= set(data)

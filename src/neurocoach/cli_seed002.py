@@ -38,6 +38,8 @@ logger = logging.getLogger(__name__)
 __all__ = ["results_table", "seed002"]
 
 console = Console()
+#: Characters per line of the results table when the output is not a terminal.
+_LOG_WIDTH = 160
 
 
 def _split(name: str, text: str | None) -> list[str] | None:
@@ -151,6 +153,8 @@ def seed002(
                          on_total=lambda n: progress.update(task, total=n),
                          advance=lambda k: progress.advance(task, k),
                          on_run=lambda name: progress.update(task, description=name))
+    if not console.is_terminal:  # a log gets the table whole, not squeezed into 80
+        console.width = max(console.width, _LOG_WIDTH)
     console.print(results_table(results))
     gif_note = results["gif"].get("path") or f"no GIF ({results['gif'].get('reason')})"
     console.print(f"Run directory: {directory} ({s2.RESULTS_FILENAME}, "

@@ -404,8 +404,9 @@ class PrecisionBallEnv(PrecisionBallBase):
         as close to the jack as the opponent's best ball.
     observe_opponents : bool, default False
         Add ``"opponents"`` (3 n_opponent,) to the observation: every blue ball's
-        centre (m, x y z per ball, in a fixed order), zeros for a ball off the court. The seed's 13
-        variables show only the blue ball closest to the jack; needs n_opponent >= 1.
+        centre (m, x y z per ball, in a fixed order), zeros for a ball off the court.
+        The seed's 13 variables show only the blue ball closest to the jack; needs
+        n_opponent >= 1.
     time_limit_steps : int, default 80
         Actions before the episode is truncated, 1-10000.
     render_mode : {None, "rgb_array"}

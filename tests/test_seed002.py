@@ -182,6 +182,29 @@ def test_named_conditions_cross_with_algorithms_and_stages():
         f"{a}-s3-bocce_0.1-seed{k}" for a in ("ddpg_her", "tqc_her") for k in range(3))
 
 
+def test_paired_oracle_pools_the_rows_own_episodes_and_leaves_unplayed_rows_none():
+    def row(condition, seed_indexes, mean):
+        return {"stage": 3, "condition": condition, "test_success_mean": mean,
+                "per_seed": [{"seed_index": k} for k in seed_indexes]}
+
+    finals = [{"stage": 3, "condition": "default:0.1", "seed_index": 0,
+               "successes": [True, True, False, True], "oracle_success": 0.75},
+              {"stage": 3, "condition": "default:0.1", "seed_index": 1,
+               "successes": [True, False], "oracle_success": 0.5},
+              {"stage": 3, "condition": "bocce:0.4", "seed_index": 0,
+               "successes": [False, False], "oracle_success": 0.0}]
+    both, half, none_won = row("default:0.1", [0, 1], 0.5), row("default:0.1", [0, 2], 0.5), \
+        row("bocce:0.4", [0], 0.0)
+    s2.add_paired_oracle([both, half, none_won], finals)
+    assert both["oracle_success_same_episodes"] == pytest.approx(4 / 6)  # pooled, not 0.625
+    assert both["fraction_of_oracle"] == pytest.approx(0.5 / (4 / 6))
+    assert [p["oracle_success_same_episodes"] for p in both["per_seed"]] == [0.75, 0.5]
+    assert half["oracle_success_same_episodes"] is None and half["fraction_of_oracle"] is None
+    assert half["per_seed"][0]["oracle_success_same_episodes"] == 0.75
+    assert none_won["oracle_success_same_episodes"] == 0.0
+    assert none_won["fraction_of_oracle"] is None
+
+
 def test_parse_condition_refuses_bad_balls_and_frictions():
     assert parse_condition("bocce:0.4") == ("bocce", 0.4)
     for bad, match in [("marble:0.1", "ball"), ("bocce:0", r"\(0, 2\]"),
@@ -240,6 +263,14 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     (anchor,) = data["anchors"]
     assert anchor["stage"] == 1 and 0.0 <= anchor["random_success"] <= 1.0
     assert anchor["textbook_success"] == anchor["oracle_success"]  # stage 1: one reach
+    # the oracle on the row's own final episodes: a paired ratio
+    (final,) = data["oracle_final_episodes"]
+    run_seeds_ = json.loads((out / "runs" / row["per_seed"][0]["run_id"] / "result.json")
+                            .read_text())["seeds"]
+    assert final["final_base"] == run_seeds_["final_base"] and final["n_episodes"] == 10
+    assert row["oracle_success_same_episodes"] == final["oracle_success"] == 1.0  # a reach
+    assert row["fraction_of_oracle"] == row["test_success_mean"]
+    assert "of oracle (same episodes)" in result.output
     assert data["seed_reported"]["best"]["test_success_max"] == 0.927
     assert "seed_reported" not in json.dumps(data["results"])
     assert (out / "table1.csv").exists() and (out / "fig5_test_success.png").exists()

@@ -39,7 +39,7 @@ __all__ = ["results_table", "seed002"]
 
 console = Console()
 #: Characters per line of the results table when the output is not a terminal.
-_LOG_WIDTH = 160
+_LOG_WIDTH = 180
 
 
 def _split(name: str, text: str | None) -> list[str] | None:
@@ -62,6 +62,14 @@ def _parse_accuracy(text: str) -> float:
     return value
 
 
+def _of_oracle(row: dict) -> str:
+    """``fraction_of_oracle`` and the oracle it is of, e.g. ``0.956 of 0.91``."""
+    frac, oracle = row.get("fraction_of_oracle"), row.get("oracle_success_same_episodes")
+    if oracle is None:
+        return ""
+    return f"{frac:.3f} of {oracle:.2f}" if frac is not None else f"- of {oracle:.2f}"
+
+
 def results_table(results: dict) -> Table:
     """Our rows beside the seed's Table I numbers, and the anchors."""
     seed = {r["condition"]: r for r in results["seed_reported"]["table_i"]}
@@ -70,7 +78,7 @@ def results_table(results: dict) -> Table:
                         "seed's Table I beside (DDPG+HER, stage 3)")
     for col in ("algorithm", "stage", "condition", "seeds", "steps", "test mean",
                 "max after conv.", "episodes to conv.", "random / textbook / oracle",
-                "seed max / mean"):
+                "of oracle (same episodes)", "seed max / mean"):
         table.add_column(col)
     for r in results["results"]:
         a = anchors.get((r["stage"], r["condition"]))
@@ -80,13 +88,15 @@ def results_table(results: dict) -> Table:
                       f"{r['test_success_max']:.2f}", f"{r['episodes_to_converge']:.0f}",
                       f"{a['random_success']:.2f} / {a.get('textbook_success', math.nan):.2f}"
                       f" / {a['oracle_success']:.2f}" if a else "",
+                      _of_oracle(r),
                       f"{s['test_success_max']:.3f} / {s['test_success_mean']:.3f}" if s else "")
     for r in results["eeg"]["rows"]:
         label = "env reward" if r["eeg_model"] is None else \
             f"EEG {r['eeg_model']} acc {r['eeg_accuracy']:.2f}"
         table.add_row(f"{r['algorithm']} ({label})", str(r["stage"]), r["condition"],
                       str(r["seeds"]), str(r["timesteps"]), f"{r['test_success_mean']:.2f}",
-                      f"{r['test_success_max']:.2f}", f"{r['episodes_to_converge']:.0f}", "", "")
+                      f"{r['test_success_max']:.2f}", f"{r['episodes_to_converge']:.0f}", "",
+                      _of_oracle(r), "")
     return table
 
 

@@ -54,7 +54,10 @@ over seeds x ``n_final_episodes`` final test episodes: 100 at paper, 10 at small
 ``test_success_max`` (max over seeds of the curve's max after convergence),
 ``test_success_mean_after_convergence`` (mean over seeds; the seed's Table I "mean"),
 ``episodes_to_converge`` (mean over seeds), ``timesteps`` (per run), ``seeds``, and
-``per_seed``. ``curves`` holds every run's train and test success per evaluation;
+``per_seed``; ``oracle_success_same_episodes``, the physics oracle replayed on the
+row's own final test episodes (``oracle_final_episodes``), and ``fraction_of_oracle``,
+the row's mean over it: a paired ratio, where the ``anchors`` are measured on other
+starts. ``curves`` holds every run's train and test success per evaluation;
 each run's directory (``runs/<run id>/result.json``) also holds every training
 episode's return.
 """
@@ -83,7 +86,8 @@ from neurocoach.experiments.seed002_train import RunSpec, train_run
 logger = logging.getLogger(__name__)
 
 __all__ = ["KIND", "PLAN_FILENAME", "RESULTS_FILENAME", "SIZES", "Seed002Config",
-           "convergence", "plan_runs", "run", "summarize"]
+           "add_paired_oracle", "convergence", "oracle_on_final_episodes", "plan_runs",
+           "run", "summarize"]
 
 KIND = "seed002"
 RESULTS_FILENAME = "seed002.json"
@@ -341,6 +345,71 @@ def _anchors(config: Seed002Config, specs: list[RunSpec], rng_seed: int) -> list
     return out
 
 
+def oracle_on_final_episodes(config: Seed002Config, results: list[dict[str, Any]]
+                             ) -> list[dict[str, Any]]:
+    """The physics oracle on the final test episodes that the runs were tested on.
+
+    Every algorithm of a stage, condition and seed is tested on the same final episodes
+    (``final_base``); the oracle plays those starts too, so a row's ratio to it is a
+    paired comparison (:func:`add_paired_oracle`), not one between two samples of starts.
+    Skipped (empty) when ``anchor_episodes`` is 0.
+
+    Returns
+    -------
+    list of dict
+        Per stage, condition and seed index: ``final_base``, ``n_episodes``,
+        ``successes`` (one bool per episode), ``oracle_success`` and ``wall_s``.
+    """
+    from neurocoach.experiments.seed002_agents import env_kwargs
+    from neurocoach.world.precision_ball_env import PrecisionBallEnv
+    from neurocoach.world.precision_ball_oracle import PhysicsOracle
+
+    if config.anchor_episodes == 0:
+        return []
+    starts: dict[tuple[int, str, int], int] = {}
+    for r in results:
+        s = r["spec"]
+        starts.setdefault((s["stage"], s["condition"], s["seed_index"]),
+                          int(r["seeds"]["final_base"]))
+    out = []
+    for (stage, cond, seed_index), base in sorted(starts.items()):
+        t = time.perf_counter()
+        env = PrecisionBallEnv(**env_kwargs(stage, cond))
+        oracle = PhysicsOracle(env)
+        wins = [oracle.play(seed=base + k)["success"] for k in range(config.n_final_episodes)]
+        env.close()
+        out.append({"stage": stage, "condition": cond, "seed_index": seed_index,
+                    "final_base": base, "n_episodes": len(wins), "successes": wins,
+                    "oracle_success": float(np.mean(wins)),
+                    "wall_s": time.perf_counter() - t})
+        logger.info("oracle on the final episodes of s%d %s seed %d: %.2f", stage, cond,
+                    seed_index, out[-1]["oracle_success"])
+    return out
+
+
+def add_paired_oracle(rows: list[dict[str, Any]], finals: list[dict[str, Any]]) -> None:
+    """Give each row (and its ``per_seed``) the oracle on its own final episodes.
+
+    Adds ``oracle_success_same_episodes`` (pooled over the row's seeds) and
+    ``fraction_of_oracle`` (``test_success_mean`` over it; None where the oracle won
+    none), both None where :func:`oracle_on_final_episodes` did not play a seed's
+    episodes.
+    """
+    by_key = {(f["stage"], f["condition"], f["seed_index"]): f for f in finals}
+    for row in rows:
+        played = [by_key.get((row["stage"], row["condition"], p["seed_index"]))
+                  for p in row["per_seed"]]
+        for p, f in zip(row["per_seed"], played):
+            p["oracle_success_same_episodes"] = None if f is None else f["oracle_success"]
+        if not played or any(f is None for f in played):
+            row["oracle_success_same_episodes"] = row["fraction_of_oracle"] = None
+            continue
+        wins = [w for f in played for w in f["successes"]]
+        oracle = float(np.mean(wins))
+        row["oracle_success_same_episodes"] = oracle
+        row["fraction_of_oracle"] = row["test_success_mean"] / oracle if oracle > 0 else None
+
+
 def _versions() -> dict[str, str]:
     out = versions()
     for name in ("stable-baselines3", "sb3-contrib", "torch", "imageio", "Pillow"):
@@ -420,6 +489,8 @@ def run(directory: Path, config: Seed002Config, rng_seed: int, *, resume: bool =
                 advance=advance))
         on_run("anchors")
         anchors = _anchors(config, specs, rng_seed)
+        on_run("oracle on the final episodes")
+        finals = oracle_on_final_episodes(config, results)
     finally:
         torch.set_num_threads(threads)
     window = cfg.STUDY["converge_window"][0]
@@ -428,6 +499,7 @@ def run(directory: Path, config: Seed002Config, rng_seed: int, *, resume: bool =
     eeg = [r for r in results if r["spec"]["eeg_model"] is not None]
     rows = summarize(plain, window, tol)
     eeg_rows = summarize(eeg, window, tol)
+    add_paired_oracle(rows + eeg_rows, finals)
     if eeg_rows:
         # the perfect-decoder reference: the same agent on the env's own reward
         ref = [r for r in rows if r["algorithm"] == config.eeg_algorithm
@@ -466,6 +538,10 @@ def run(directory: Path, config: Seed002Config, rng_seed: int, *, resume: bool =
             "demonstration_transitions": ("the physics oracle's transitions a run learnt "
                                           "from (ddpg_her_demo, bc, shot), mean over "
                                           "seeds; not counted in timesteps"),
+            "oracle_success_same_episodes": ("the physics oracle on the row's own final "
+                                             "test episodes (the same starts), pooled "
+                                             "over its seeds"),
+            "fraction_of_oracle": "test_success_mean / oracle_success_same_episodes",
             "eeg": "decoder with false_alarm = miss = 1 - accuracy; test on the true outcome",
         },
         "results": rows,
@@ -473,6 +549,7 @@ def run(directory: Path, config: Seed002Config, rng_seed: int, *, resume: bool =
                 "stage": config.eeg_stage,
                 "why_no_her": "relabelled goals were never seen by an observer"},
         "anchors": anchors,
+        "oracle_final_episodes": finals,
         "curves": {r["run_id"]: {"columns": ["timesteps", "episodes", "train_success",
                                              "test_success"],
                                  "rows": [[e["timesteps"], e["episodes"], e["train_success"],

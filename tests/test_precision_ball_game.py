@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
 from neurocoach._validate import InputError
 from neurocoach.world.precision_ball_game import (
@@ -91,6 +92,29 @@ def test_modified_reward_in_the_game_and_compute_reward_agree():
     rewards = np.array([s[1] for s in body])
     assert env.compute_reward(achieved, desired, infos) == pytest.approx(rewards)
     assert set(rewards) == {-1.0}
+
+
+def test_observe_opponents_adds_every_blue_ball_and_changes_nothing_else():
+    seen = PrecisionBallGameEnv(opponent=ScriptedOpponent(0.0, 0.0), observe_opponents=True)
+    plain = PrecisionBallGameEnv(opponent=ScriptedOpponent(0.0, 0.0))
+    for options in (None, _LATE_BOARD):
+        obs, info = seen.reset(seed=4, options=options)
+        other, _ = plain.reset(seed=4, options=options)
+        while True:
+            blue = info["opponent_positions"]
+            assert obs["opponents"].shape == (3 * BALLS_PER_SIDE,)
+            assert np.array_equal(obs["opponents"].reshape(-1, 3),
+                                  np.where(np.isfinite(blue), blue, 0.0))
+            assert set(obs) - set(other) == {"opponents"}
+            assert all(np.array_equal(obs[k], other[k]) for k in other)
+            if info.get("throw_over"):
+                break
+            obs, _, _, _, info = seen.step(np.zeros(3, dtype=np.float32))
+            other = plain.step(np.zeros(3, dtype=np.float32))[0]
+        # the first end: blue's reply to the robot's first ball; the late board: its two
+        assert np.isfinite(blue[:, 0]).sum() >= (1 if options is None else 2)
+    assert seen.init_kwargs["observe_opponents"] is True
+    check_env(PrecisionBallGameEnv(observe_opponents=True), skip_render_check=True)
 
 
 def test_the_game_is_seeded():

@@ -156,13 +156,19 @@ class PrecisionBallGameEnv(PrecisionBallBase):
         Actions one robot throw may take, 1-10000.
     render_mode : {None, "rgb_array"}
     width, height : int, default 480
+    observe_opponents : bool, default False
+        Add ``opponents`` to the observation, as
+        :class:`~neurocoach.world.precision_ball_env.PrecisionBallEnv` does: the four
+        blue balls' centres, flat (12,), zeros for a ball not on the court (not yet
+        played, or put aside). The seed's variables show only the one closest to the
+        jack.
     """
 
     def __init__(self, ball: str = DEFAULT_BALL, friction: float = DEFAULT_FRICTION,
                  rolling_resistance: float = ROLLING_RESISTANCE,
                  opponent: ScriptedOpponent | None = None, modified_reward: bool = True,
                  throw_time_limit: int = TIME_LIMIT_STEPS, render_mode: str | None = None,
-                 width: int = 480, height: int = 480) -> None:
+                 width: int = 480, height: int = 480, observe_opponents: bool = False) -> None:
         if opponent is not None and not isinstance(opponent, ScriptedOpponent):
             raise InputError(f"opponent must be a ScriptedOpponent; got {type(opponent).__name__}.")
         self.opponent = opponent or ScriptedOpponent()
@@ -174,8 +180,9 @@ class PrecisionBallGameEnv(PrecisionBallBase):
         self.init_kwargs = {"ball": ball, "friction": float(friction),
                             "rolling_resistance": float(rolling_resistance),
                             "opponent": self.opponent, "modified_reward": self.modified_reward,
-                            "throw_time_limit": self.throw_time_limit}
-        self._setup(config, render_mode, width, height)
+                            "throw_time_limit": self.throw_time_limit,
+                            "observe_opponents": bool(observe_opponents)}
+        self._setup(config, render_mode, width, height, observe_opponents)
         radii = self.sim.radii
         self.distance_threshold = SURFACE_GAP_THRESHOLD_M + float(radii[self.sim.red[0]] + radii[0])
         self._in_play = np.zeros(self.sim.n_balls, dtype=bool)

@@ -352,7 +352,9 @@ def oracle_on_final_episodes(config: Seed002Config, results: list[dict[str, Any]
     Every algorithm of a stage, condition and seed is tested on the same final episodes
     (``final_base``); the oracle plays those starts too, so a row's ratio to it is a
     paired comparison (:func:`add_paired_oracle`), not one between two samples of starts.
-    Skipped (empty) when ``anchor_episodes`` is 0.
+    Skipped (empty) when ``anchor_episodes`` is 0. An episode takes 0.1-0.8 s at stage
+    3 on one core (measured; the boccia balls' searches are the longest), so the
+    paper plan's 24 Table I runs add about half an hour to their day of training.
 
     Returns
     -------

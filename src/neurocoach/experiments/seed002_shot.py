@@ -40,7 +40,9 @@ parameterized skills", ICML) do, here from demonstrations instead of rewards.
 In the study (stage 3, 3 seeds x 100 final episodes, 4000 demonstrations each):
 0.87 test success (0.88, 0.90, 0.83); 0.86 (0.88, 0.89, 0.81) on the seed's
 observation without the size margin, ``bc`` 0.84 on the same episodes, the oracle's
-anchor 0.92 (its search replayed on the same episodes 0.91).
+anchor 0.92 (its search replayed on the same episodes 0.91, so 0.956 of it). With
+``--seed 1`` (other demonstrations and episodes): 0.88 (0.86, 0.93, 0.85), the oracle
+0.90 on the same episodes, 0.978 of it.
 
 Written here: no maintained library fits primitive parameters to a Gymnasium env's
 demonstrations; the regression is scikit-learn's, the stroke the oracle's.

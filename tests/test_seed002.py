@@ -265,9 +265,10 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     assert anchor["textbook_success"] == anchor["oracle_success"]  # stage 1: one reach
     # the oracle on the row's own final episodes: a paired ratio
     (final,) = data["oracle_final_episodes"]
-    run_seeds_ = json.loads((out / "runs" / row["per_seed"][0]["run_id"] / "result.json")
-                            .read_text())["seeds"]
-    assert final["final_base"] == run_seeds_["final_base"] and final["n_episodes"] == 10
+    run_result = json.loads((out / "runs" / row["per_seed"][0]["run_id"] / "result.json")
+                            .read_text())
+    assert final["final_base"] == run_result["seeds"]["final_base"]
+    assert final["n_episodes"] == 10
     assert row["oracle_success_same_episodes"] == final["oracle_success"] == 1.0  # a reach
     assert row["fraction_of_oracle"] == row["test_success_mean"]
     assert "of oracle (same episodes)" in result.output
@@ -275,8 +276,6 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     assert "seed_reported" not in json.dumps(data["results"])
     assert (out / "table1.csv").exists() and (out / "fig5_test_success.png").exists()
     # a GIF of the trained policy through rgb_array rendering (MuJoCo EGL, subprocess)
-    run_result = json.loads((out / "runs" / row["per_seed"][0]["run_id"] / "result.json")
-                            .read_text())
     gif = write_gif(out, [run_result], frames=4, size=48)
     if gif["path"] is None:  # no EGL here: the reason is reported, not hidden
         assert gif["reason"]

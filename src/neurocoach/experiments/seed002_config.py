@@ -142,7 +142,7 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                                    "the mean -Q term (Nair et al.'s lambda2/lambda1 with a "
                                    "summed BC loss over 128 samples is about 1000); stage "
                                    "2 at 30k steps: 0.33 test success over 100 episodes "
-                                   "(README), 0.22 with 200 demos and weight 100")},
+                                   "(docs/seed002_study.md), 0.22 with 200 demos and weight 100")},
     },
     "bc": {
         "class": "BC", "her": False, "uses_reward": False,

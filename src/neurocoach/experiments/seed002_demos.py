@@ -28,16 +28,16 @@ Two options go further than Nair et al. (both off by default):
   TD targets, as DDPGfD (Vecerik et al. 2017) pre-trains on demonstration data before
   any interaction, so RL starts from the imitating policy and a critic that has seen it.
   Measured at stage 3, the RL that follows undoes the cloning (0.70 test success at step
-  0, 0.14 after 30k steps; README). The study's ``bc`` is a ``DemoDDPG`` that is only
-  pre-trained, without its critic (0.84 over 3 seeds at stage 3 from 4000
+  0, 0.14 after 30k steps; docs/seed002_study.md). The study's ``bc`` is a ``DemoDDPG``
+  that is only pre-trained, without its critic (0.84 over 3 seeds at stage 3 from 4000
   demonstrations, 0.83 before the oracle aimed past the jack; 0.71 from 1000).
 
 Why it exists: with seed 002's settings, DDPG+HER learns stage 1 in a few thousand steps
 and stage 2 not at all in 60k. Its test episodes return exactly -80: the gripper never
 touches the ball, so hindsight relabels every unmoved ball as a success where it lies.
 This was measured with and without the critic clipping, the one-touch penalty, and
-exploration after the first touch; the README has the numbers. A policy taught by a
-planner is imitation plus RL, not RL from scratch, and the results say so
+exploration after the first touch; docs/seed002_study.md has the numbers. A policy
+taught by a planner is imitation plus RL, not RL from scratch, and the results say so
 (``algorithm`` ``ddpg_her_demo``).
 
 Written here: SB3 has no demonstration buffer or BC loss, and the ``imitation`` library

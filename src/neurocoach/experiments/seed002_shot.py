@@ -35,7 +35,7 @@ parameterized skills", ICML) do, here from demonstrations instead of rewards.
   400 test starts (SeedSequence 999-996; oracle 0.9275): 300 extra trees 0.8675
   (clear starts 1.0, blocked 0.45), with leaves of 5 samples 0.86, a random forest
   0.855; 100 extra trees (the study's) 0.865, and this class with them 0.8625; the
-  textbook shot 0.8025; ``bc`` from 3000 demonstrations 0.8125 (README).
+  textbook shot 0.8025; ``bc`` from 3000 demonstrations 0.8125 (docs/seed002_study.md).
 
 In the study (stage 3, 3 seeds x 100 final episodes, 4000 demonstrations each):
 0.87 test success (0.88, 0.90, 0.83); 0.86 (0.88, 0.89, 0.81) on the seed's

@@ -7,7 +7,8 @@
   evaluation against training episodes, one panel per stage, mean over seeds per
   algorithm (the seed's Figs. 4 and 5 show DDPG+HER alone).
 * ``table1.csv``: Table I, ours beside the seed's (``seed_*`` columns).
-* ``eeg_accuracy.png``: final test success against the decoder's balanced accuracy.
+* ``eeg_accuracy.png``: final test success against the decoder's balanced accuracy: each
+  seed a dot, the mean over seeds with its standard error.
 * ``policy.gif``: one stage episode of a trained policy through the env's
   ``rgb_array`` rendering, made in a subprocess with ``MUJOCO_GL=egl`` (MuJoCo picks
   its GL backend when first imported; GLFW needs a display).
@@ -28,7 +29,7 @@ import numpy as np
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["write_all", "write_gif"]
+__all__ = ["success_spread", "write_all", "write_gif"]
 
 
 def _plt():
@@ -136,30 +137,54 @@ def table1_csv(path: Path, rows: list[dict[str, Any]], reported: dict[str, Any])
                            s["episodes_to_converge"]) if s else ("", "", ""))])
 
 
+def success_spread(row: dict[str, Any]) -> float:
+    """Standard error of a row's final test success, over its seeds.
+
+    The seed is the unit of replication: RL runs of one setting differ far more from
+    seed to seed than 100 test episodes of one run do. With one seed, the binomial
+    standard error of its final episodes.
+
+    Parameters
+    ----------
+    row : dict
+        A ``results`` or ``eeg`` row: ``per_seed`` (each with ``final_test_success``),
+        ``test_success_mean`` and ``final_test_episodes``.
+    """
+    values = np.array([p["final_test_success"] for p in row["per_seed"]], dtype=float)
+    if values.size >= 2:
+        return float(values.std(ddof=1) / np.sqrt(values.size))
+    p = float(row["test_success_mean"])
+    return float(np.sqrt(p * (1 - p) / max(int(row["final_test_episodes"]), 1)))
+
+
 def eeg_fig(path: Path, eeg_rows: list[dict[str, Any]]) -> None:
-    """Final test success against decoder accuracy, per reward model."""
+    """Final test success against decoder accuracy, per reward model.
+
+    Each seed's final success is a small dot; the line joins the means over seeds, with
+    their standard error (:func:`success_spread`).
+    """
     if not eeg_rows:
         return
     plt = _plt()
     fig, ax = plt.subplots(figsize=(4.5, 3.2))
-    def se(r):  # binomial standard error of the final test success
-        p = r["test_success_mean"]
-        return float(np.sqrt(p * (1 - p) / max(r["final_test_episodes"], 1)))
-
-    for r in eeg_rows:
-        if r["eeg_model"] is None:  # the same agent on the env's own reward
-            ax.errorbar([1.0], [r["test_success_mean"]], yerr=[se(r)], fmt="*", ms=10,
-                        color="k", label="env reward")
-    for m in ("raw", "surrogate"):
-        rs = sorted((r for r in eeg_rows if r["eeg_model"] == m),
-                    key=lambda r: r["eeg_accuracy"])
-        if rs:
-            ax.errorbar([r["eeg_accuracy"] for r in rs], [r["test_success_mean"] for r in rs],
-                        yerr=[se(r) for r in rs], marker="o", capsize=3, label=m)
+    series = [(None, "k", "env reward")] + [(m, c, m) for m, c in
+                                            (("raw", "C0"), ("surrogate", "C1"))]
+    for k, (model, colour, label) in enumerate(series):
+        rs = sorted((r for r in eeg_rows if r["eeg_model"] == model),
+                    key=lambda r: r["eeg_accuracy"] or 1.0)
+        if not rs:
+            continue
+        x = np.array([r["eeg_accuracy"] or 1.0 for r in rs]) + 0.006 * (k - 1)
+        for xi, r in zip(x, rs):
+            seeds = [p["final_test_success"] for p in r["per_seed"]]
+            ax.plot([xi] * len(seeds), seeds, ".", color=colour, alpha=0.4, ms=4)
+        ax.errorbar(x, [r["test_success_mean"] for r in rs],
+                    yerr=[success_spread(r) for r in rs], fmt="*" if model is None else "o-",
+                    ms=9 if model is None else 5, capsize=3, color=colour, label=label)
     ax.set_xlabel("decoder balanced accuracy")
     ax.set_ylabel("test success (true outcome)")
     ax.set_ylim(-0.02, 1.02)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, title="mean, s.e. over seeds; dots: seeds", title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

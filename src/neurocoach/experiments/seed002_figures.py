@@ -167,14 +167,17 @@ def eeg_fig(path: Path, eeg_rows: list[dict[str, Any]]) -> None:
         return
     plt = _plt()
     fig, ax = plt.subplots(figsize=(4.5, 3.2))
-    series = [(None, "k", "env reward")] + [(m, c, m) for m, c in
-                                            (("raw", "C0"), ("surrogate", "C1"))]
-    for k, (model, colour, label) in enumerate(series):
-        rs = sorted((r for r in eeg_rows if r["eeg_model"] == model),
-                    key=lambda r: r["eeg_accuracy"] or 1.0)
+    # (model, colour, label, x offset: raw and surrogate side by side at one accuracy)
+    series = [(None, "k", "env reward", 0.0), ("raw", "C0", "raw", -0.004),
+              ("surrogate", "C1", "surrogate", 0.004)]
+    for model, colour, label, dx in series:
+        rs = [r for r in eeg_rows if r["eeg_model"] == model]
         if not rs:
             continue
-        x = np.array([r["eeg_accuracy"] or 1.0 for r in rs]) + 0.006 * (k - 1)
+        # the env-reward row has no accuracy: its decoder is the truth (1.0)
+        acc = [1.0 if model is None else r["eeg_accuracy"] for r in rs]
+        order = np.argsort(acc)
+        rs, x = [rs[i] for i in order], np.asarray(acc)[order] + dx
         for xi, r in zip(x, rs):
             seeds = [p["final_test_success"] for p in r["per_seed"]]
             ax.plot([xi] * len(seeds), seeds, ".", color=colour, alpha=0.4, ms=4)

@@ -5,7 +5,7 @@ Run from the repository root::
     .venv/bin/python benchmarks/bench_jaco.py [--throws 360] [--ik 300] [--seed 0] [--json]
 
 The process pins itself to one CPU core (``os.sched_setaffinity``) where the system
-allows it. A *throw* is what :mod:`neurocoach.experiments.robot_evaluate` does per
+allows it. A *throw* is what :mod:`neurocoach.experiments.seed000.robot_evaluate` does per
 throw: the Jaco's swing with the ball carried (``windup_s`` 0.02 s), the release, and
 MuJoCo's flight with drag and contacts until the ball is in the box, on the floor or
 at rest. The throws are aimed lobs (45-60 deg) at the ring centre of every one of the 36

@@ -28,7 +28,7 @@ uses gymnasium-robotics' env classes). If FetchSlide still cannot run, the reaso
 printed instead of its rate.
 
 ``--anchors N`` also measures the random-policy and oracle anchors
-(:func:`neurocoach.world.precision_ball_oracle.measure_anchors`) on N episodes of each
+(:func:`neurocoach.world.precision_ball.oracle.measure_anchors`) on N episodes of each
 stage, on the default court.
 """
 
@@ -139,7 +139,7 @@ class Runner:
 
 def nine_ball_board(rng: np.random.Generator) -> dict[str, Any]:
     """Jack, 3 red and 4 blue balls at random clear spots of the court (m)."""
-    from neurocoach.world.precision_ball_scene import COURT_SPAWN, GRIPPER_START, RED_SPAWN
+    from neurocoach.world.precision_ball.scene import COURT_SPAWN, GRIPPER_START, RED_SPAWN
 
     spots: list[np.ndarray] = []
     while len(spots) < 8:
@@ -156,8 +156,8 @@ def run(n_steps: int, seed: int, rounds: int) -> dict[str, Any]:
     and the median of the per-round ratios to FetchSlide (robust to load changes)."""
     import mujoco
 
-    from neurocoach.world.precision_ball_env import PrecisionBallEnv
-    from neurocoach.world.precision_ball_game import PrecisionBallGameEnv
+    from neurocoach.world.precision_ball.env import PrecisionBallEnv
+    from neurocoach.world.precision_ball.game import PrecisionBallGameEnv
 
     rows: dict[str, Any] = {}
     fetch, how = make_fetch_slide()
@@ -205,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING)
     result = run(args.steps, args.seed, args.rounds)
     if args.anchors:
-        from neurocoach.world.precision_ball_oracle import measure_anchors
+        from neurocoach.world.precision_ball.oracle import measure_anchors
 
         result["anchors"] = []
         for stage in (1, 2, 3):

@@ -24,8 +24,9 @@ import time
 
 import torch
 
-from neurocoach.experiments import seed002_config as cfg
-from neurocoach.experiments.seed002_agents import build_model, make_vec_env
+from neurocoach.experiments.seed002 import config as cfg
+from neurocoach.experiments.seed002.agents import make_vec_env
+from neurocoach.experiments.seed002.models import build_model
 
 
 def measure(algo: str, size: str, steps: int) -> dict:

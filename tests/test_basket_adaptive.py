@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from neurocoach._validate import InputError
-from neurocoach.experiments.decode_reported import SEED001_CONFUSION
+from neurocoach.experiments.decode.reported import SEED001_CONFUSION
 from neurocoach.learn.basket_adaptive import (
     AdaptiveConfig,
     adaptive_hypotheses,

@@ -19,7 +19,7 @@ import scipy.io
 
 from neurocoach._validate import InputError
 from neurocoach.eeg.io import simulate_dataset
-from neurocoach.experiments.decode_benchmark import run_benchmark
+from neurocoach.experiments.decode.benchmark import BenchmarkConfig, run_benchmark
 
 CHANNELS = ["Fp1", "Fp2", "F7", "F8", "Fz", "FCz", "C3", "Cz", "C4", "CPz", "Pz", "Oz"]
 
@@ -60,7 +60,7 @@ def test_bnci_layout_through_the_errp_benchmark(tmp_path, observer):
     scipy.io.savemat(data / "Subject01_s1.mat", {"run": runs})
     out = tmp_path / "out"
     out.mkdir()
-    result = run_benchmark("errp", out, data=data, rng_seed=0)
+    result = run_benchmark(BenchmarkConfig("errp", data=str(data)), out, rng_seed=0)
     assert result["paradigm"] == "errp" and result["n_subjects"] == 1
     assert result["class_counts"]["error"] > result["class_counts"]["correct"] >= 10
     assert result["cv"]["n_splits"] == 10
@@ -96,7 +96,7 @@ def test_kaggle_layout_resampled_and_with_eog(tmp_path, observer):
     (data / "TrainLabels.csv").write_text("IdFeedBack,Prediction\n" + "\n".join(ids) + "\n")
     out = tmp_path / "out"
     out.mkdir()
-    result = run_benchmark("errp", out, data=data, rng_seed=0)
+    result = run_benchmark(BenchmarkConfig("errp", data=str(data)), out, rng_seed=0)
     assert result["ica_proxies"] == ["EOG"]  # a real EOG channel beats frontal proxies
     assert "EOG" in result["channels"]
     lda = _row(result, "lda_shrinkage", "EEG 0.15")
@@ -120,5 +120,5 @@ def test_errp_refuses_bad_recordings_and_writes_nothing(tmp_path, observer, make
     out = tmp_path / "out"
     out.mkdir()
     with pytest.raises(InputError, match=message):
-        run_benchmark("errp", out, data=data)
+        run_benchmark(BenchmarkConfig("errp", data=str(data)), out)
     assert list(out.iterdir()) == []  # nothing written

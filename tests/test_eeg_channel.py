@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from neurocoach._validate import InputError
-from neurocoach.experiments.eeg_channel import (
+from neurocoach.bci.eeg_channel import (
     FAILURE,
     SUCCESS,
     UNUSED,
@@ -131,7 +131,7 @@ def test_the_channel_is_reproducible_and_decodes_a_throw_the_same_way_every_time
 def test_compare_json_reports_the_eeg_rows_their_channel_and_the_deep_rows(tmp_path, simulated,
                                                                            monkeypatch):
     pytest.importorskip("stable_baselines3")
-    from neurocoach.experiments import learn_compare as lc
+    from neurocoach.experiments.seed000 import learn_compare as lc
 
     monkeypatch.setattr(lc, "build_eeg_channel", lambda config, rng_seed, kind: simulated)
     config = lc.CompareConfig.preset(

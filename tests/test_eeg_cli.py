@@ -1,4 +1,4 @@
-"""Tests of the EEG commands (neurocoach.cli_eeg) and the decoding benchmark's output."""
+"""Tests of the EEG commands (neurocoach.cli.eeg) and the decoding benchmark's output."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from threadpoolctl import threadpool_limits
 from typer.testing import CliRunner
 
 from neurocoach._validate import InputError
-from neurocoach.cli_eeg import data_app, decode_app
+from neurocoach.cli.eeg import data_app, decode_app
 from neurocoach.eeg.io import read_dataset
 
 runner = CliRunner()
@@ -43,20 +43,22 @@ def test_data_simulate_writes_readable_files_and_never_overwrites(tmp_path):
 def test_seed001_benchmark_tables_on_a_small_dataset(tmp_path, monkeypatch):
     # three boosting rounds keep this short; the protocol and the outputs are the same
     import neurocoach.eeg.decoders as decoders
-    import neurocoach.experiments.decode_benchmark as bench
+    import neurocoach.experiments.decode.benchmark as bench
     from neurocoach.eeg.io import simulate_dataset, write_dataset
 
     real = decoders.make_classifier
-    monkeypatch.setattr(decoders, "make_classifier",
-                        lambda name, **kw: real(name, **({"n_estimators": 3} | kw)))
-    monkeypatch.setattr(bench, "_N_PERM", {"small": 2, "paper": 2})
+    for module in (decoders, bench):
+        monkeypatch.setattr(module, "make_classifier",
+                            lambda name, **kw: real(name, **({"n_estimators": 3} | kw)))
+    monkeypatch.setattr(bench, "N_PERMUTATIONS", {"small": 2, "paper": 2})
     data = tmp_path / "data"
     data.mkdir()
     write_dataset(simulate_dataset("seed001", 2, 1, n_sessions=1, runs_per_session=1), data,
                   "fif")
     out = tmp_path / "bench"
     out.mkdir()
-    result = bench.run_benchmark("seed001", out, data=data, rng_seed=1)
+    result = bench.run_benchmark(bench.BenchmarkConfig("seed001", data=str(data)), out,
+                                 rng_seed=1)
     assert result["n_trials"] == 100 and result["n_subjects"] == 2
     conf = result["tables"]["confusion"]
     assert len(conf) == 2
@@ -84,11 +86,12 @@ def test_decode_benchmark_seed000_on_a_written_dataset(tmp_path, monkeypatch):
     # a smaller SVM grid and fewer permutations keep this test short; the full grid
     # is the benchmark's default (tested in test_eeg_decoders)
     import neurocoach.eeg.decoders as decoders
-    import neurocoach.experiments.decode_benchmark as bench
+    import neurocoach.experiments.decode.benchmark as bench
 
-    monkeypatch.setattr(decoders, "SVM_GRID", {"rbf": {"C": (1.0,), "sigma": (2.0,)},
-                                               "poly": {"C": (1.0,), "degree": (3,)}})
-    monkeypatch.setattr(bench, "_N_PERM", {"small": 2, "paper": 2})
+    grid = {"rbf": {"C": (1.0,), "sigma": (2.0,)}, "poly": {"C": (1.0,), "degree": (3,)}}
+    for module in (decoders, bench):
+        monkeypatch.setattr(module, "SVM_GRID", grid)
+    monkeypatch.setattr(bench, "N_PERMUTATIONS", {"small": 2, "paper": 2})
     data = tmp_path / "data"
     res = runner.invoke(data_app, ["--paradigm", "seed000", "--subjects", "2", "--sessions",
                                    "1", "--trials", "14", "--format", "edf", "--out",

@@ -36,7 +36,7 @@ from neurocoach.eeg.filters import Bandpass, Notch, Resample
 from neurocoach.eeg.persistence import load_detector, save_detector
 from neurocoach.eeg.channel_selection import AnovaChannelSelector
 from neurocoach.eeg.sklearn_adapter import Epochs2D
-from neurocoach.experiments.decode_reported import SEED001_CONFUSION, derived_accuracies
+from neurocoach.experiments.decode.reported import SEED001_CONFUSION, derived_accuracies
 
 RAN: list[str] = []
 

@@ -11,7 +11,8 @@ from statsmodels.tsa.ar_model import AutoReg
 
 from neurocoach._validate import InputError
 from neurocoach.eeg.artifacts import OcularICA, reject_by_amplitude, remove_ocular_raw
-from neurocoach.eeg.erp_features import AnovaChannelSelector, TimeWindowSamples
+from neurocoach.eeg.channel_selection import AnovaChannelSelector
+from neurocoach.eeg.erp_features import TimeWindowSamples
 from neurocoach.eeg.features import AAR
 from neurocoach.eeg.filters import Bandpass, Notch, Resample, bandpass_raw, notch_raw
 
@@ -163,7 +164,7 @@ def test_anova_channel_selector_finds_the_informative_channel():
     X = rng.normal(size=(60, 5, 40))
     y = np.r_[np.zeros(30, int), np.ones(30, int)]
     X[y == 1, 3, 10:30] += 1.5
-    sel = AnovaChannelSelector(k=1).fit(X, y)
+    sel = AnovaChannelSelector(n_channels=1).fit(X, y)
     assert sel.selected_.tolist() == [3] and sel.transform(X).shape == (60, 1, 40)
-    with pytest.raises(InputError, match="two classes"):
-        AnovaChannelSelector(k=1).fit(X, np.zeros(60))
+    with pytest.raises(InputError, match="needs at least two"):
+        AnovaChannelSelector(n_channels=1).fit(X, np.zeros(60))

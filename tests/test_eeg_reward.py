@@ -6,8 +6,8 @@ import pytest
 from gymnasium import spaces
 
 from neurocoach._validate import InputError
-from neurocoach.experiments.eeg_reward import DecodedOutcomeReward, decoded_step_rewards
-from neurocoach.world.precision_ball_env import PrecisionBallEnv
+from neurocoach.bci.eeg_reward import DecodedOutcomeReward, decoded_step_rewards
+from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
 
 class _Outcomes(gym.Env):

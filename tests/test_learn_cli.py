@@ -7,8 +7,8 @@ import pytest
 from typer.testing import CliRunner
 
 from neurocoach._validate import InputError
-from neurocoach.cli_learn import learn_app
-from neurocoach.experiments import learn_compare as lc
+from neurocoach.cli.learn import learn_app
+from neurocoach.experiments.seed000 import learn_compare as lc
 
 
 def tiny_config(**overrides):

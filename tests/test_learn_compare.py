@@ -171,8 +171,8 @@ def test_a_channel_is_an_accuracy_or_has_the_channel_attributes():
 
 
 def test_learners_are_chosen_by_name_and_group_on_the_command_line():
-    from neurocoach.cli_learn import parse_channels, parse_learners
-    from neurocoach.experiments.learn_compare import learner_groups
+    from neurocoach.cli.learn import parse_channels, parse_learners
+    from neurocoach.experiments.seed000.learn_compare import learner_groups
 
     groups = learner_groups()
     assert "ppo" in groups["deep"] and "ppo" not in groups["table"]
@@ -187,7 +187,7 @@ def test_learners_are_chosen_by_name_and_group_on_the_command_line():
 
 
 def test_the_goal_is_judged_on_rows_of_100_runs_and_a_shorter_best_row_is_reported_apart():
-    from neurocoach.experiments.learn_compare import goal_check
+    from neurocoach.experiments.seed000.learn_compare import goal_check
 
     def row(name, ratio, runs, family="table"):
         return {"learner": name, "decoder_accuracy": 0.9, "budget": 50, "oracle_ratio": ratio,
@@ -203,7 +203,7 @@ def test_the_goal_is_judged_on_rows_of_100_runs_and_a_shorter_best_row_is_report
 
 
 def test_deep_learners_without_the_binary_channel_are_refused():
-    from neurocoach.experiments.learn_compare import CompareConfig
+    from neurocoach.experiments.seed000.learn_compare import CompareConfig
 
     with pytest.raises(InputError, match="binary channel only"):
         CompareConfig(learners=("ppo", "thompson"), channels=("eeg",))

@@ -3,10 +3,9 @@
 import numpy as np
 import pytest
 
-from neurocoach.experiments.seed000 import ROBOT_ARM as LOOP_ROBOT_ARM
+from neurocoach.experiments.seed000 import study as loop
 from neurocoach.learn.oracle import physics_oracle
 from neurocoach.learn.throw_actions import (
-    ROBOT_ARM,
     ROBOT_NOISE,
     JunctionCells,
     JunctionEvaluator,
@@ -19,11 +18,12 @@ from neurocoach.learn.throw_actions import (
     success_rates,
 )
 from neurocoach.people.throwers import enact
+from neurocoach.robot.imitation import ROBOT_ARM
 from neurocoach.world.ring_throw import RingConfiguration, simulate_throws
 
 
 def test_the_robot_arm_is_the_closed_loops():
-    assert ROBOT_ARM == LOOP_ROBOT_ARM
+    assert ROBOT_ARM is loop.ROBOT_ARM
 
 
 @pytest.mark.parametrize("along, left", [(0.0, 0.0), (0.06, 0.0), (0.0, -0.03)])

@@ -3,7 +3,7 @@
 import mujoco
 import numpy as np
 
-from neurocoach.robot import assets
+from neurocoach.world import assets
 
 
 def test_fetch_slide_scene_loads_from_the_installed_gymnasium_robotics():

@@ -7,9 +7,9 @@ from gymnasium.utils.env_checker import check_env
 
 import neurocoach.world as world
 from neurocoach._validate import InputError
-from neurocoach.world import precision_ball_scene as scene
-from neurocoach.world.precision_ball_env import OBSERVATION_SLICES, PrecisionBallEnv
-from neurocoach.world.precision_ball_oracle import PhysicsOracle, _Plan
+from neurocoach.world.precision_ball import scene
+from neurocoach.world.precision_ball.env import OBSERVATION_SLICES, PrecisionBallEnv
+from neurocoach.world.precision_ball.oracle import PhysicsOracle, _Plan
 
 ALL_IDS = [world.PRECISION_BALL_ID, *world.PRECISION_BALL_STAGE_IDS.values(),
            world.PRECISION_BALL_GAME_ID]

@@ -5,7 +5,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from neurocoach._validate import InputError
-from neurocoach.world.precision_ball_game import (
+from neurocoach.world.precision_ball.game import (
     BALLS_PER_SIDE,
     PrecisionBallGameEnv,
     ScriptedOpponent,

@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 
 from neurocoach._validate import InputError
-from neurocoach.world.precision_ball_env import PrecisionBallEnv
-from neurocoach.world.precision_ball_oracle import (
+from neurocoach.world.precision_ball.env import PrecisionBallEnv
+from neurocoach.world.precision_ball.oracle import (
     _AIM_GAP_M,
     GRIPPER_GAIN_MPS,
     PhysicsOracle,
     measure_anchors,
     run_random_policy,
 )
-from neurocoach.world.precision_ball_physics import launch_speed_for_distance
+from neurocoach.world.precision_ball.physics import launch_speed_for_distance
 
 
 @pytest.mark.parametrize(("stage", "ball", "friction"),

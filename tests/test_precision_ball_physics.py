@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from neurocoach._validate import InputError
-from neurocoach.world import precision_ball_physics as phys
-from neurocoach.world.precision_ball_scene import SceneConfig
-from neurocoach.world.precision_ball_sim import PrecisionBallSim
+from neurocoach.world.precision_ball import physics as phys
+from neurocoach.world.precision_ball.scene import SceneConfig
+from neurocoach.world.precision_ball.sim import PrecisionBallSim
 
 
 def test_ball_sets_are_the_seeds():

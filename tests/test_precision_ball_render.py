@@ -57,7 +57,7 @@ def test_rgb_array_frames_come_from_egl():
 
 
 def test_render_without_a_render_mode_returns_none():
-    from neurocoach.world.precision_ball_env import PrecisionBallEnv
+    from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
     env = PrecisionBallEnv()
     env.reset(seed=0)

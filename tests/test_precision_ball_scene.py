@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from neurocoach.robot.assets import fetch_assets_dir
-from neurocoach.world import precision_ball_physics as phys
-from neurocoach.world import precision_ball_scene as scene
-from neurocoach.world.precision_ball_sim import PrecisionBallSim
+from neurocoach.world.assets import fetch_assets_dir
+from neurocoach.world.precision_ball import physics as phys
+from neurocoach.world.precision_ball import scene
+from neurocoach.world.precision_ball.sim import PrecisionBallSim
 
 
 def test_scene_includes_fetch_from_the_installed_package_not_a_copy():

@@ -7,11 +7,11 @@ import pytest
 from typer.testing import CliRunner
 
 from neurocoach._validate import InputError
-from neurocoach.cli_robot import robot_app
-from neurocoach.experiments import robot_evaluate as re_
-from neurocoach.experiments.seed000_reported import SEED_REPORTED
+from neurocoach.cli.robot import robot_app
+from neurocoach.experiments.seed000 import robot_evaluate as re_
+from neurocoach.experiments.seed000.reported import SEED_REPORTED
 
-# the closed loop's robot-test row (neurocoach.experiments.seed000_summary.summarise)
+# the closed loop's robot-test row (neurocoach.experiments.seed000.summary.summarise)
 CLOSED_LOOP_ROW = {"state", "distance_ft", "tilt_deg", "pan_deg", "action", "success_rate",
                    "within_6in", "within_8in", "within_10in", "expert_success_rate"}
 
@@ -59,8 +59,8 @@ def test_robot_json_has_the_closed_loops_fields_and_the_agreement_figures(tiny_r
 def test_children_are_coached_by_the_jaco_and_by_a_human(tiny_run):
     """Table VI: one child, 36 states, 2 throws per session in each condition; the
     human-coached column is the closed loop's (same children, boxes and streams)."""
-    from neurocoach.experiments import seed000 as s0
-    from neurocoach.experiments.seed000_summary import coaching_summary
+    from neurocoach.experiments.seed000 import study as s0
+    from neurocoach.experiments.seed000.summary import coaching_summary
     from neurocoach.store import run_store
 
     out, results = tiny_run
@@ -88,8 +88,8 @@ def test_children_are_coached_by_the_jaco_and_by_a_human(tiny_run):
 
 def test_the_robot_throws_the_closed_loops_plan(tiny_run):
     """Same seed and teaching settings: the same SAPM plan as seed 000's loop."""
-    from neurocoach.experiments import seed000 as s0
-    from neurocoach.robot.throw_library import plan_actions
+    from neurocoach.experiments.seed000 import study as s0
+    from neurocoach.learn.throw_library import plan_actions
     from neurocoach.store import run_store
 
     out, results = tiny_run

@@ -7,7 +7,7 @@ import stat
 import pytest
 
 from neurocoach._validate import InputError
-from neurocoach.experiments.run_dir import new_run_dir, write_json_exclusive
+from neurocoach.store.run_dir import new_run_dir, write_json_exclusive
 
 
 def test_results_file_is_whole_readable_and_never_overwritten(tmp_path):

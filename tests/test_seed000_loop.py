@@ -10,8 +10,8 @@ import time
 import pytest
 
 from neurocoach._validate import InputError
-from neurocoach.experiments import seed000
-from neurocoach.experiments.run_dir import RESULTS_FILENAME
+from neurocoach.experiments.seed000 import study as seed000
+from neurocoach.store.run_dir import RESULTS_FILENAME
 from neurocoach.store.run_store import STORE_FILENAME
 
 TINY = dict(n_experts=2, throws_per_session=4, n_calibration_trials=120,
@@ -96,7 +96,7 @@ def test_a_complete_run_cannot_be_resumed_and_is_left_alone(tiny_run):
 
 CHILD = """
 import sys
-from neurocoach.experiments import seed000
+from neurocoach.experiments.seed000 import study as seed000
 config = seed000.Seed000Config.preset("small", **{tiny})
 seed000.run(sys.argv[1], config, rng_seed=11)
 """

@@ -7,9 +7,9 @@ import pytest
 from typer.testing import CliRunner
 
 from neurocoach._validate import InputError
-from neurocoach.cli_experiment import experiment_app
-from neurocoach.experiments import seed001 as s1
-from neurocoach.experiments.decode_reported import SEED001_CONFUSION, derived_accuracies
+from neurocoach.cli.experiment import experiment_app
+from neurocoach.experiments.seed001 import study as s1
+from neurocoach.experiments.decode.reported import SEED001_CONFUSION, derived_accuracies
 from neurocoach.learn.basket_learners import (
     PosteriorConfig,
     QLearningConfig,

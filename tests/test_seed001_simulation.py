@@ -8,8 +8,8 @@ import pytest
 
 from neurocoach._validate import InputError
 from neurocoach.eeg.simulate_seed001 import SEED001_DEFAULT, simulate_seed001
-from neurocoach.experiments import seed001 as s1
-from neurocoach.experiments import seed001_simulation as ss
+from neurocoach.experiments.seed001 import study as s1
+from neurocoach.experiments.seed001 import simulation as ss
 
 LOUD = dataclasses.replace(SEED001_DEFAULT, snr=8.0)
 
@@ -135,7 +135,7 @@ def test_simulation_path_writes_what_the_issue_asks_for(tmp_path):
 
 
 def test_config_refuses_bad_simulation_settings():
-    with pytest.raises(InputError, match="--target"):
+    with pytest.raises(InputError, match="sim_target"):
         s1.Seed001Config(sim_target=6)
     with pytest.raises(InputError, match="sim_runs"):
         s1.Seed001Config(sim_runs=0)

@@ -13,19 +13,20 @@ import typer  # noqa: E402
 from typer.testing import CliRunner  # noqa: E402
 
 from neurocoach._validate import InputError  # noqa: E402
-from neurocoach.cli_seed002 import seed002  # noqa: E402
-from neurocoach.experiments import seed002 as s2  # noqa: E402
-from neurocoach.experiments import seed002_config as cfg  # noqa: E402
-from neurocoach.experiments.seed002_agents import (  # noqa: E402
+from neurocoach.cli.seed002 import seed002  # noqa: E402
+from neurocoach.experiments.seed002 import study as s2  # noqa: E402
+from neurocoach.experiments.seed002 import config as cfg  # noqa: E402
+from neurocoach.experiments.seed002.agents import (  # noqa: E402
     BaselinesDDPG,
     baselines_exploration,
-    build_model,
     make_vec_env,
-    parse_condition,
 )
-from neurocoach.experiments.seed002_figures import write_gif  # noqa: E402
-from neurocoach.experiments.seed002_reported import SEED002_REPORTED  # noqa: E402
-from neurocoach.experiments.seed002_train import RunSpec, train_run  # noqa: E402
+from neurocoach.experiments.seed002.config import parse_condition  # noqa: E402
+from neurocoach.experiments.seed002.models import build_model  # noqa: E402
+from neurocoach.experiments.seed002.gif import write_gif  # noqa: E402
+from neurocoach.experiments.seed002.reported import SEED002_REPORTED  # noqa: E402
+from neurocoach.experiments.seed002.runs import RunSpec  # noqa: E402
+from neurocoach.experiments.seed002.train import train_run  # noqa: E402
 
 app = typer.Typer()
 app.command()(seed002)
@@ -332,13 +333,13 @@ def test_behaviour_cloning_is_not_offered_for_eeg_rewards():
     # BC never sees a reward, so a decoded one would change nothing
     assert "bc" in cfg.ALGORITHM_NAMES and "bc" not in cfg.EEG_ALGORITHMS
     with pytest.raises(InputError, match="eeg_algorithm"):
-        s2.Seed002Config.preset("small", eeg_algorithm="bc").validate()
+        s2.Seed002Config.preset("small", eeg_algorithm="bc")
 
 
 def test_the_normaliser_floors_each_std_as_baselines_norm_eps_does():
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from neurocoach.experiments.seed002_train import normalizer_epsilon
+    from neurocoach.experiments.seed002.train import normalizer_epsilon
 
     settings = cfg.algorithm_settings("ddpg_her", "paper")
     assert settings["norm_eps"] == 0.01

@@ -9,9 +9,10 @@ from stable_baselines3.common.logger import Logger  # noqa: E402
 from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 
 from neurocoach._validate import InputError  # noqa: E402
-from neurocoach.experiments import seed002_config as cfg  # noqa: E402
-from neurocoach.experiments.seed002_agents import build_model, load_model, make_vec_env  # noqa: E402
-from neurocoach.experiments.seed002_demos import (  # noqa: E402
+from neurocoach.experiments.seed002 import config as cfg  # noqa: E402
+from neurocoach.experiments.seed002.agents import make_vec_env  # noqa: E402
+from neurocoach.experiments.seed002.models import build_model, load_model  # noqa: E402
+from neurocoach.experiments.seed002.demos import (  # noqa: E402
     DemoDDPG,
     attach_demonstrations,
     play_demonstrations,
@@ -107,7 +108,8 @@ def test_bad_settings_are_refused():
 
 
 def test_a_demo_run_resumes_with_the_same_demonstrations_replanned(tmp_path):
-    from neurocoach.experiments.seed002_train import RESULT_FILE, RunSpec, train_run
+    from neurocoach.experiments.seed002.runs import RESULT_FILE, RunSpec
+    from neurocoach.experiments.seed002.train import train_run
 
     settings = dict(cfg.algorithm_settings("ddpg_her_demo", "small"), net_arch=[16, 16],
                     demo_episodes=3)
@@ -190,7 +192,8 @@ def test_pretraining_clones_the_demonstrations_before_any_interaction():
 
 
 def test_a_pretrained_run_pretrains_once_and_keeps_it_across_a_resume(tmp_path):
-    from neurocoach.experiments.seed002_train import RESULT_FILE, RunSpec, train_run
+    from neurocoach.experiments.seed002.runs import RESULT_FILE, RunSpec
+    from neurocoach.experiments.seed002.train import train_run
 
     settings = dict(cfg.algorithm_settings("ddpg_her_demo", "small"), net_arch=[16, 16],
                     demo_episodes=2, demo_relabel=False, pretrain_steps=30)
@@ -211,7 +214,8 @@ def test_a_pretrained_run_pretrains_once_and_keeps_it_across_a_resume(tmp_path):
 
 
 def test_bc_learns_the_reach_from_demonstrations_alone_without_an_env_step(tmp_path):
-    from neurocoach.experiments.seed002_train import RunSpec, train_run
+    from neurocoach.experiments.seed002.runs import RunSpec
+    from neurocoach.experiments.seed002.train import train_run
 
     def bc_run(pretrain_steps):
         settings = dict(cfg.algorithm_settings("bc", "small"), net_arch=[64, 64],

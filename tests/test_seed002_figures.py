@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from neurocoach.experiments.seed002_figures import eeg_fig, success_spread
+from neurocoach.report.seed002_figures import eeg_fig, success_spread
 
 
 def _row(model, accuracy, seeds, episodes=100):

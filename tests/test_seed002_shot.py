@@ -8,17 +8,17 @@ import pytest
 pytest.importorskip("sklearn")
 
 from neurocoach._validate import InputError  # noqa: E402
-from neurocoach.experiments.seed002_demos import play_demonstrations  # noqa: E402
-from neurocoach.experiments.seed002_shot import (  # noqa: E402
+from neurocoach.experiments.seed002.demos import play_demonstrations  # noqa: E402
+from neurocoach.experiments.seed002.shot import (  # noqa: E402
     FEATURE_NAMES,
     ShotPolicy,
     feature_names,
     fit_from_demonstrations,
     shot_features,
 )
-from neurocoach.experiments.seed002_train import RunSpec, evaluate_success  # noqa: E402
-from neurocoach.world.precision_ball_env import PrecisionBallEnv  # noqa: E402
-from neurocoach.world.precision_ball_oracle import PhysicsOracle, textbook_size  # noqa: E402
+from neurocoach.experiments.seed002.runs import RunSpec, evaluate_success  # noqa: E402
+from neurocoach.world.precision_ball.env import PrecisionBallEnv  # noqa: E402
+from neurocoach.world.precision_ball.oracle import PhysicsOracle, textbook_size  # noqa: E402
 
 KW = {"stage": 3, "ball": "default", "friction": 0.1}
 
@@ -201,7 +201,7 @@ def test_bad_use_is_refused_clearly():
 
 
 def test_a_shot_run_fits_without_an_environment_step_and_is_read_back_when_done(tmp_path):
-    from neurocoach.experiments.seed002_train import train_run
+    from neurocoach.experiments.seed002.train import train_run
 
     spec = RunSpec("shot", 3, "default:0.1", 0)
     kwargs = {"algo_class": "SHOT", "her": False,

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from neurocoach.learn.automaton import LearningAutomaton
-from neurocoach.robot.throw_library import ThrowLibrary, ThrowParameters, plan_actions
+from neurocoach.learn.throw_library import ThrowLibrary, ThrowParameters, plan_actions
 
 
 def params(value):

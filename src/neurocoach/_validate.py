@@ -1,8 +1,10 @@
 """One wording for bad input, everywhere in the package.
 
 Every check raises :class:`InputError` (a ``ValueError``) whose message names the
-parameter, says what is allowed and shows what was received. The CLI prints that one
-line and exits with status 2.
+parameter, says what is allowed and shows what was received. The library names its own
+parameters (``size``, ``total_timesteps``); the error carries that name in
+:attr:`InputError.parameter`, so the CLI can say which option it came from
+(``--size``, ``--steps``). The CLI prints that one line and exits with status 2.
 """
 
 from __future__ import annotations
@@ -13,7 +15,26 @@ from typing import Any
 
 
 class InputError(ValueError):
-    """A value given by the user is out of range or of the wrong kind."""
+    """A value given by the user is out of range or of the wrong kind.
+
+    Parameters
+    ----------
+    message : str
+        One line: the parameter, what is allowed, what was received.
+    parameter : str, optional
+        The parameter the message starts with, when it names one.
+    """
+
+    def __init__(self, message: str, parameter: str | None = None) -> None:
+        super().__init__(message)
+        self.parameter = parameter
+
+    def renamed(self, name: str) -> InputError:
+        """The same error with its leading parameter name replaced by ``name``."""
+        message = str(self)
+        if self.parameter and message.startswith(self.parameter):
+            message = name + message[len(self.parameter):]
+        return InputError(message, parameter=name)
 
 
 def check_option(name: str, value: Any, allowed: Iterable[Any]) -> Any:
@@ -21,7 +42,7 @@ def check_option(name: str, value: Any, allowed: Iterable[Any]) -> Any:
     allowed = list(allowed)
     if value not in allowed:
         choices = ", ".join(repr(a) for a in allowed)
-        raise InputError(f"{name} must be one of {choices}; got {value!r}.")
+        raise InputError(f"{name} must be one of {choices}; got {value!r}.", parameter=name)
     return value
 
 
@@ -32,7 +53,7 @@ def check_int(
     if isinstance(value, bool) or not isinstance(value, (int,)) and not (
         hasattr(value, "__index__")
     ):
-        raise InputError(f"{name} must be an integer; got {value!r}.")
+        raise InputError(f"{name} must be an integer; got {value!r}.", parameter=name)
     value = int(value)
     _check_range(name, value, min_value, max_value)
     return value
@@ -51,9 +72,9 @@ def check_float(
     try:
         value = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number; got {value!r}.") from None
+        raise InputError(f"{name} must be a number; got {value!r}.", parameter=name) from None
     if not math.isfinite(value):
-        raise InputError(f"{name} must be finite; got {value!r}.")
+        raise InputError(f"{name} must be finite; got {value!r}.", parameter=name)
     low_bad = min_value is not None and (
         value < min_value or (not min_inclusive and value == min_value)
     )
@@ -65,7 +86,7 @@ def check_float(
         hi = "inf" if max_value is None else f"{max_value:g}"
         lb = "[" if min_inclusive else "("
         rb = "]" if max_inclusive else ")"
-        raise InputError(f"{name} must lie in {lb}{lo}, {hi}{rb}; got {value:g}.")
+        raise InputError(f"{name} must lie in {lb}{lo}, {hi}{rb}; got {value:g}.", parameter=name)
     return value
 
 
@@ -78,7 +99,7 @@ def _check_range(name: str, value: int, lo: int | None, hi: int | None) -> None:
     if (lo is not None and value < lo) or (hi is not None and value > hi):
         lo_s = "-inf" if lo is None else str(lo)
         hi_s = "inf" if hi is None else str(hi)
-        raise InputError(f"{name} must lie in [{lo_s}, {hi_s}]; got {value}.")
+        raise InputError(f"{name} must lie in [{lo_s}, {hi_s}]; got {value}.", parameter=name)
 
 
 MAX_SEED = 2**63 - 1
@@ -91,5 +112,6 @@ def parse_int(name: str, text: str, *, min_value: int | None = None,
         number = int(text)
     except (TypeError, ValueError):
         lo = "" if min_value is None else f" >= {min_value}"
-        raise InputError(f"{name} must be an integer{lo}; got {text!r}.") from None
+        raise InputError(f"{name} must be an integer{lo}; got {text!r}.",
+                         parameter=name) from None
     return check_int(name, number, min_value=min_value, max_value=max_value)

@@ -5,6 +5,22 @@ pre-processing, features, the seeds' decoders, leak-free evaluation and persiste
 Arrays are epochs ``(n_epochs, n_channels, n_times)`` in volts unless stated.
 """
 
+from neurocoach.eeg.artifacts import (
+    OcularICA,
+    RejectionReport,
+    reject_by_amplitude,
+    remove_ocular_raw,
+)
+from neurocoach.eeg.channel_selection import AnovaChannelSelector
+from neurocoach.eeg.decoders import (
+    CLASSIFIERS,
+    SVM_GRID,
+    CascadeForwardNet,
+    FunctionalTree,
+    make_classifier,
+    make_xdawn_ts_lr,
+    svm_from_grid,
+)
 from neurocoach.eeg.detectors import (
     ERD_CHANNELS,
     ERD_VARIANT,
@@ -19,23 +35,7 @@ from neurocoach.eeg.detectors import (
     rbf_gamma,
     sensitivity_specificity,
 )
-from neurocoach.eeg.artifacts import (
-    OcularICA,
-    RejectionReport,
-    reject_by_amplitude,
-    remove_ocular_raw,
-)
-from neurocoach.eeg.decoders import (
-    CLASSIFIERS,
-    SVM_GRID,
-    CascadeForwardNet,
-    FunctionalTree,
-    make_classifier,
-    make_xdawn_ts_lr,
-    svm_from_grid,
-)
 from neurocoach.eeg.erp_features import (
-    AnovaChannelSelector,
     Flatten,
     TimeWindowSamples,
     make_xdawn_tangent_space,

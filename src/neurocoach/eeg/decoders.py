@@ -57,8 +57,12 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 from sklearn.tree import DecisionTreeClassifier
 from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import (
+    _check_sample_weight,
+    check_is_fitted,
+    validate_data,
+)
 from threadpoolctl import threadpool_limits
-from sklearn.utils.validation import _check_sample_weight, check_is_fitted, validate_data
 
 from neurocoach._validate import check_float, check_option
 

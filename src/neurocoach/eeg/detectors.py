@@ -71,14 +71,13 @@ from collections.abc import Sequence
 
 import numpy as np
 from sklearn.base import clone
+from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.model_selection import StratifiedKFold
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from neurocoach._validate import InputError, check_float, check_int, check_option
-from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
-
 from neurocoach.eeg.features import AARFeatures, BinMeans, WaveletEnergy
 from neurocoach.eeg.preprocess import (
     DEFAULT_RIPPLE_DB,

@@ -1,12 +1,10 @@
-"""Event-related features: time-window samples, ANOVA channel choice, xDAWN + tangent space.
+"""Event-related features: time-window samples, flattening, xDAWN + tangent space.
 
 * :class:`TimeWindowSamples`: seed 001's feature (section II.D): the band-passed
   signal of each channel between 0.15 and 0.7 s after the stimulus, subsampled to
   64 Hz, concatenated channel-major.
-* :class:`AnovaChannelSelector`: seed 001 chose its bipolar channels by ANOVA. Here the
-  choice is a transformer: on the training epochs it counts, per channel, the time
-  points where a one-way ANOVA across classes has p < 0.05, and keeps the ``k``
-  channels with the most. Inside a pipeline it is refitted on every training fold.
+* seed 001's ANOVA channel choice is
+  :class:`neurocoach.eeg.channel_selection.AnovaChannelSelector`.
 * :func:`make_xdawn_tangent_space`: pyRiemann's :class:`~pyriemann.estimation.XdawnCovariances`
   (xDAWN spatial filters, class prototypes stacked with each epoch, Ledoit-Wolf
   covariance) followed by :class:`~pyriemann.tangentspace.TangentSpace` (Riemannian
@@ -19,7 +17,6 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-import scipy.stats
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.pipeline import Pipeline
 from sklearn.utils.validation import check_is_fitted
@@ -27,7 +24,7 @@ from sklearn.utils.validation import check_is_fitted
 from neurocoach._validate import InputError, check_float, check_int
 from neurocoach.eeg.preprocess import check_epochs, fitted_epochs
 
-__all__ = ["TimeWindowSamples", "AnovaChannelSelector", "Flatten",
+__all__ = ["TimeWindowSamples", "Flatten",
            "make_xdawn_tangent_space"]
 
 logger = logging.getLogger(__name__)
@@ -97,57 +94,12 @@ class TimeWindowSamples(TransformerMixin, BaseEstimator):
         return self
 
     def transform(self, X: np.ndarray) -> np.ndarray:
-        """Return the window's samples, shape (n_epochs, n_features_out_)."""
+        """Return the window's samples, shape ``(n_epochs, n_features_out_)``."""
         X = fitted_epochs(self, X)
         if X.shape[2] != self.n_times_in_:
             raise InputError(f"X has {X.shape[2]} samples per epoch; fitted with "
                              f"{self.n_times_in_}.")
         return X[:, :, self.start_ : self.stop_ : self.step_].reshape(X.shape[0], -1)
-
-
-class AnovaChannelSelector(TransformerMixin, BaseEstimator):
-    """Keep the ``k`` channels that differ most between classes on the training epochs.
-
-    Parameters
-    ----------
-    k : int
-        Channels kept (seed 001 kept 15).
-    alpha : float
-        Per-time-point significance level (0.05, seed 001).
-
-    Attributes
-    ----------
-    scores_ : ndarray, shape (n_channels,)
-        Number of time points with ANOVA p < alpha.
-    selected_ : ndarray of int, shape (k,)
-        Kept channels, in input order.
-    """
-
-    def __init__(self, k: int = 15, alpha: float = 0.05) -> None:
-        self.k = k
-        self.alpha = alpha
-
-    def fit(self, X: np.ndarray, y: np.ndarray) -> AnovaChannelSelector:
-        """Score the channels on ``(X, y)``; returns ``self``."""
-        X = check_epochs(X)
-        y = np.asarray(y)
-        k = check_int("k", self.k, min_value=1, max_value=X.shape[1])
-        alpha = check_float("alpha", self.alpha, min_value=0.0, max_value=1.0,
-                            min_inclusive=False)
-        classes = np.unique(y)
-        if classes.size < 2:
-            raise InputError("AnovaChannelSelector needs at least two classes.")
-        _, p = scipy.stats.f_oneway(*[X[y == c] for c in classes], axis=0)
-        self.scores_ = np.sum(np.nan_to_num(p, nan=1.0) < alpha, axis=1)
-        order = np.argsort(-self.scores_, kind="stable")[:k]
-        self.selected_ = np.sort(order)
-        self.n_channels_in_ = X.shape[1]
-        return self
-
-    def transform(self, X: np.ndarray) -> np.ndarray:
-        """Return ``X[:, selected_]``."""
-        X = fitted_epochs(self, X)
-        return X[:, self.selected_, :]
 
 
 class Flatten(TransformerMixin, BaseEstimator):

@@ -45,15 +45,22 @@ CV_KINDS: tuple[str, ...] = ("stratified", "session", "subject")
 _Z95 = 1.959963984540054
 
 
-def wilson_interval(k: int, n: int) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion ``k / n``."""
+def wilson_interval(k: int, n: int, z: float = _Z95) -> tuple[float, float]:
+    """Wilson score interval of a proportion ``k / n`` (95 % by default).
+
+    The interval lies within [0, 1] and holds ``k / n``: its ends are exactly 0 and 1
+    at ``k = 0`` and ``k = n`` (where the formula gives them up to rounding); with
+    ``n = 0`` there is nothing to estimate and both ends are NaN (None in a results file).
+    """
     if n <= 0:
         return float("nan"), float("nan")
     p = k / n
-    den = 1 + _Z95**2 / n
-    centre = (p + _Z95**2 / (2 * n)) / den
-    half = _Z95 * np.sqrt(p * (1 - p) / n + _Z95**2 / (4 * n**2)) / den
-    return float(centre - half), float(centre + half)
+    den = 1 + z**2 / n
+    centre = (p + z**2 / (2 * n)) / den
+    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
+    lo = 0.0 if k <= 0 else max(0.0, float(centre - half))
+    hi = 1.0 if k >= n else min(1.0, float(centre + half))
+    return lo, hi
 
 
 @dataclass

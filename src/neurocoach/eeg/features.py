@@ -202,7 +202,7 @@ class WaveletEnergy(TransformerMixin, BaseEstimator):
         return self
 
     def transform(self, X: np.ndarray) -> np.ndarray:
-        """Return the features, shape (n_epochs, n_features_out_)."""
+        """Return the features, shape ``(n_epochs, n_features_out_)``."""
         check_is_fitted(self)
         level, details = self._validate()
         X = check_epochs(X)

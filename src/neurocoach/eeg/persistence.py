@@ -52,7 +52,7 @@ def save_detector(path: str | Path, pipeline, *, channels: Sequence[str], sfreq_
     """
     import skops.io
 
-    from neurocoach.experiments.run_dir import versions
+    from neurocoach.store.run_dir import versions
 
     path = Path(path)
     if path.suffix != ".skops":

@@ -1,4 +1,4 @@
-"""Pieces every learner shares: keyed streams, batch checks, tie-breaking, sampling rows.
+"""Pieces every learner shares: batch checks, tie-breaking, sampling rows.
 
 All learners here act on a batch of *distinct* states at once (the comparison steps all
 36 states of the ring-throw game together), so an update is a fancy-indexed array
@@ -13,22 +13,12 @@ from neurocoach._validate import InputError, check_int
 from neurocoach.learn.noisy_rewards import RawReward, RewardModel, check_observed
 
 __all__ = [
-    "keyed_generator",
     "random_argmax",
     "sample_rows",
     "project_rows",
     "check_distribution",
     "BatchLearner",
 ]
-
-
-def keyed_generator(rng_seed: int, *key: int) -> np.random.Generator:
-    """Return the generator of child stream ``key`` of ``SeedSequence(rng_seed)``.
-
-    The same function as :func:`neurocoach.experiments.seed000.stream`: the draws of a
-    key do not depend on which other keys were used, or in which order.
-    """
-    return np.random.default_rng(np.random.SeedSequence(rng_seed, spawn_key=tuple(key)))
 
 
 def random_argmax(values: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:

@@ -3,18 +3,18 @@
 Each state of the ring-throw game is a separate multi-armed bandit (a throw does not
 change the state), so these are the natural baselines for "which throw wins here".
 
-``UCB1`` (Auer, Cesa-Bianchi & Fischer 2002, "Finite-time analysis of the multiarmed
-bandit problem", Machine Learning 47)
-    Try every arm once (in random order), then play
+``UCB1``
+    (Auer, Cesa-Bianchi & Fischer 2002, "Finite-time analysis of the multiarmed
+    bandit problem", Machine Learning 47.) Try every arm once (in random order), then play
     ``argmax_a mean(a) + c * spread * sqrt(2 ln t / n(a))`` where ``t`` counts the
     state's trials, ``mean`` is the reward model's estimate and ``spread`` the width of
     its per-trial rewards (1 for the decoded bit, ``1 / (1 - e+ - e-)`` for the
     surrogate and the posterior), so the confidence radius is Hoeffding's for the
     rewards actually fed in. With ``"raw"`` this is UCB1 on the decoded bits, up to the
     Beta(1, 1) prior in the mean.
-``ThompsonSampling`` (Thompson 1933; Agrawal & Goyal 2012, "Analysis of Thompson
-sampling for the multi-armed bandit problem", COLT)
-    Draw each arm's success probability from the reward model's posterior and play the
+``ThompsonSampling``
+    (Thompson 1933; Agrawal & Goyal 2012, "Analysis of Thompson sampling for the
+    multi-armed bandit problem", COLT.) Draw each arm's success probability from the reward model's posterior and play the
     largest draw: Beta(1 + k, 1 + n - k) on the decoded bits (``"raw"``), the
     noisy-channel posterior (``"posterior"``), or a normal around the mean surrogate
     reward (``"surrogate"``).

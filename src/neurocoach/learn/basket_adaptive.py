@@ -78,7 +78,7 @@ class AdaptiveConfig:
     concentrations : tuple of float
         Grid of Dirichlet concentrations ``s`` (pseudo-ERPs per action row), > 0. The
         default is the grid that calibration-only worlds of both seed-001 participants
-        preferred (:data:`neurocoach.experiments.seed001.CONCENTRATION_GRIDS`): rows
+        preferred (:data:`neurocoach.experiments.seed001.study.CONCENTRATION_GRIDS`): rows
         that move only after hundreds of ERPs beat rows that adapt within tens, whose
         extra freedom dilutes the evidence about the target.
     n_calibration : int

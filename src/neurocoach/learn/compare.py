@@ -14,7 +14,7 @@ What they share is the world's randomness, keyed by what happened rather than by
   every decoder accuracy the same throws are decoded, and a better decoder's errors are
   a subset of a worse one's; or any object with the same attributes, such as the
   simulated EEG and detectors of the closed loop
-  (:class:`neurocoach.experiments.eeg_channel.EEGChannel`), whose ``decode`` may also
+  (:class:`neurocoach.bci.eeg_channel.EEGChannel`), whose ``decode`` may also
   mark a trial *unused* (seed 000: no ERD/ERS detected, the ErrP is not analysed). An
   unused trial costs the person's time (it counts in the budget) and teaches nothing:
   the learner is not updated for that row.
@@ -53,8 +53,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
+from neurocoach._random import keyed_generator
 from neurocoach._validate import InputError, check_float, check_int
-from neurocoach.learn._common import keyed_generator
 from neurocoach.learn.noisy_rewards import (
     REWARD_MODELS,
     RewardModel,

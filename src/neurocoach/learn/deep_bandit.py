@@ -43,7 +43,12 @@ import gymnasium as gym
 import numpy as np
 
 from neurocoach._validate import InputError, check_int, check_option
-from neurocoach.world.ring_throw import DISTANCES_FT, N_STATES, PAN_BINS_DEG, TILT_BINS_DEG
+from neurocoach.world.ring_throw import (
+    DISTANCES_FT,
+    N_STATES,
+    PAN_BINS_DEG,
+    TILT_BINS_DEG,
+)
 
 __all__ = [
     "OBSERVATIONS",

@@ -33,16 +33,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from neurocoach._random import keyed_generator
 from neurocoach._validate import InputError, check_int
-from neurocoach.learn._common import keyed_generator
 from neurocoach.learn.throw_actions import (
-    ROBOT_ARM,
     ROBOT_NOISE,
     ExecutionNoise,
     command_throws,
     fly,
     state_distance_m,
 )
+from neurocoach.robot.imitation import ROBOT_ARM
 from neurocoach.world.ring_throw import (
     DEFAULT_GEOMETRY,
     N_STATES,

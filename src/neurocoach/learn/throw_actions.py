@@ -1,7 +1,7 @@
 """What the learners' actions are as throws, and how often each one goes in.
 
 Two action spaces, both enacted on the robot's arm (the 5-joint model of 1.75 m,
-:data:`neurocoach.experiments.seed000.ROBOT_ARM`) from the underarm release posture
+:data:`neurocoach.robot.imitation.ROBOT_ARM`) from the underarm release posture
 :data:`~neurocoach.people.throwers.THROWING_POSTURE_DEG`, with the waist (trunk yaw)
 turned to the box's pan, as the closed loop's robot does. Every throw is planned in the
 box frame (pan 0) and turned to each box's pan, so one command serves the whole pan bin.
@@ -29,7 +29,7 @@ The junction cells (:class:`JunctionCells`, seed 000's own action space)
     to its centre (damped least squares from the robot's 45-degree throw,
     :func:`~neurocoach.robot.imitation.joints_from_junctions`), exactly how the closed
     loop's exploration enacts a never-visited cell
-    (:func:`neurocoach.experiments.seed000.enact_action`). We do not replay the mean of
+    (:func:`neurocoach.experiments.seed000.study.enact_action`). We do not replay the mean of
     earlier throws of a cell, as the closed loop does for visited cells: in the
     comparison the learner, not a person, chooses the throws, so a cell's throws are its
     centre's.
@@ -52,8 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from neurocoach._random import keyed_generator
 from neurocoach._validate import InputError, check_float, check_int
-from neurocoach.learn._common import keyed_generator
 from neurocoach.learn.quantise import ActionQuantiser
 from neurocoach.people.arm import HumanArm
 from neurocoach.people.throwers import (
@@ -65,7 +65,7 @@ from neurocoach.people.throwers import (
     aim_release_velocity,
     make_expert_panel,
 )
-from neurocoach.robot.imitation import joints_from_junctions
+from neurocoach.robot.imitation import ROBOT_ARM, joints_from_junctions
 from neurocoach.world.ring_throw import (
     DEFAULT_GEOMETRY,
     DISTANCES_FT,
@@ -82,7 +82,6 @@ __all__ = [
     "ExecutionNoise",
     "ROBOT_NOISE",
     "EXPERT_NOISE",
-    "ROBOT_ARM",
     "ThrowGrid",
     "state_distance_m",
     "command_throws",
@@ -95,8 +94,6 @@ __all__ = [
     "JunctionEvaluator",
 ]
 
-#: The robot's arm: the same model as :data:`neurocoach.experiments.seed000.ROBOT_ARM`.
-ROBOT_ARM = HumanArm()
 _CHUNK = 60_000  # throws flown per simulate_throws call
 
 

@@ -17,6 +17,10 @@ import numpy as np
 
 from neurocoach.people.arm import HumanArm
 
+#: The robot's arm in the closed loop and the learner comparison: the 5-joint model at
+#: the default 1.75 m body size (the Jaco in MuJoCo is :mod:`neurocoach.robot.jaco`).
+ROBOT_ARM = HumanArm()
+
 
 def retarget(
     arm: HumanArm,

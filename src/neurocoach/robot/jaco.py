@@ -23,7 +23,7 @@ Joint-angle convention
 ----------------------
 ``q`` (rad, shape (6,)) is Kinova's physical joint angle, and it is *exactly* the joint
 coordinate of dm_control's Jaco MJCF (``joint_1`` ... ``joint_6`` of
-:func:`neurocoach.robot.assets.jaco_arm_xml`). We found this by analysis: composing the
+:func:`neurocoach.world.assets.jaco_arm_xml`). We found this by analysis: composing the
 DH chain with the offsets above, with ``q`` taken as the MJCF's joint values,
 reproduces MuJoCo's hand frame, orientation included, to 1e-6 for random postures,
 while any other quarter-turn offset or a flipped joint misses by centimetres

@@ -3,7 +3,7 @@
 What is composed, and where it comes from
 -----------------------------------------
 Built at run time with ``mujoco.MjSpec`` around dm_control's Kinova models, read from
-the installed package (:func:`neurocoach.robot.assets.jaco_arm_xml`; nothing copied):
+the installed package (:func:`neurocoach.world.assets.jaco_arm_xml`; nothing copied):
 
 * the arm (``jaco_arm.xml``) with the three-finger hand (``jaco_hand.xml``) attached
   at the arm's ``wristsite``, as dm_control's composer attaches it; the base raised
@@ -78,8 +78,8 @@ import mujoco
 import numpy as np
 
 from neurocoach._validate import InputError, check_float
-from neurocoach.robot.assets import jaco_arm_xml
 from neurocoach.robot.jaco import HOME_Q, N_JOINTS, Jaco, default_robot
+from neurocoach.world.assets import jaco_arm_xml
 from neurocoach.world.ring_throw import (
     DEFAULT_GEOMETRY,
     RingConfiguration,

@@ -3,11 +3,11 @@
 Importing this package registers the environments (:func:`register_envs`), so
 ``gymnasium.make("neurocoach/RingThrow-v0")`` works after ``import neurocoach.world``.
 
-Seed 002's PrecisionBall (:mod:`neurocoach.world.precision_ball_env`):
+Seed 002's PrecisionBall (:mod:`neurocoach.world.precision_ball.env`):
 ``neurocoach/PrecisionBall-v0`` (stage 3 unless ``stage=`` says otherwise; ``ball=``,
 ``friction=`` and the other keyword arguments pass through ``gymnasium.make``), the
 per-stage ids ``neurocoach/PrecisionBallStage{1,2,3}-v0``, and the four-balls-a-side
-game ``neurocoach/PrecisionBallGame-v0`` (:mod:`neurocoach.world.precision_ball_game`).
+game ``neurocoach/PrecisionBallGame-v0`` (:mod:`neurocoach.world.precision_ball.game`).
 Seed 001's five-basket robot: ``neurocoach/Baskets-v0`` (truncated at 200 steps).
 The PrecisionBall envs truncate themselves at their time limit, so their specs carry
 no ``max_episode_steps``.
@@ -36,7 +36,7 @@ PRECISION_BALL_STAGE_IDS = {s: f"neurocoach/PrecisionBallStage{s}-v0" for s in (
 PRECISION_BALL_GAME_ID = "neurocoach/PrecisionBallGame-v0"
 #: Gymnasium id of seed 001's five-basket robot (:mod:`neurocoach.world.baskets`).
 BASKETS_ID = "neurocoach/Baskets-v0"
-_PRECISION_BALL_ENTRY = "neurocoach.world.precision_ball_env:PrecisionBallEnv"
+_PRECISION_BALL_ENTRY = "neurocoach.world.precision_ball.env:PrecisionBallEnv"
 
 
 def register_envs() -> None:
@@ -55,7 +55,7 @@ def register_envs() -> None:
     if PRECISION_BALL_GAME_ID not in gymnasium.registry:
         gymnasium.register(
             id=PRECISION_BALL_GAME_ID,
-            entry_point="neurocoach.world.precision_ball_game:PrecisionBallGameEnv",
+            entry_point="neurocoach.world.precision_ball.game:PrecisionBallGameEnv",
         )
     if BASKETS_ID not in gymnasium.registry:
         gymnasium.register(id=BASKETS_ID, entry_point="neurocoach.world.baskets:BasketsEnv",

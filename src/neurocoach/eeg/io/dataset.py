@@ -102,10 +102,18 @@ def simulate_dataset(
     list of Recording
         Subject-major, sessions in order.
     """
-    from neurocoach.eeg.simulate import DEFAULT_PARAMS, draw_subject, simulate_trials, \
-        trials_to_raw
-    from neurocoach.eeg.simulate_seed001 import SEED001_DEFAULT, draw_session, \
-        draw_subject_seed001, simulate_seed001
+    from neurocoach.eeg.simulate import (
+        DEFAULT_PARAMS,
+        draw_subject,
+        simulate_trials,
+        trials_to_raw,
+    )
+    from neurocoach.eeg.simulate_seed001 import (
+        SEED001_DEFAULT,
+        draw_session,
+        draw_subject_seed001,
+        simulate_seed001,
+    )
 
     check_option("paradigm", paradigm, PARADIGMS)
     n_subjects = check_int("n_subjects", n_subjects, min_value=1, max_value=1000)
@@ -159,7 +167,7 @@ def write_dataset(recordings: list[Recording], out: str | Path, fmt: str, *,
         E.g. from :func:`simulate_dataset`; all of one paradigm.
     out : str or Path
         An existing empty directory (see
-        :func:`neurocoach.experiments.run_dir.new_run_dir`).
+        :func:`neurocoach.store.run_dir.new_run_dir`).
     fmt : {'bids', 'edf', 'brainvision', 'fif'}
         File format.
     rng_seed : int, optional
@@ -170,7 +178,7 @@ def write_dataset(recordings: list[Recording], out: str | Path, fmt: str, *,
     list of Path
         The recording files written (BrainVision: the ``.vhdr`` headers).
     """
-    from neurocoach.experiments.run_dir import versions, write_json_exclusive
+    from neurocoach.store.run_dir import versions, write_json_exclusive
 
     check_option("format", fmt, FORMATS)
     out = Path(out)

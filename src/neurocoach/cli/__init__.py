@@ -1,0 +1,120 @@
+"""The ``neurocoach`` command.
+
+Exit status: 0 on success, 2 on bad input (one line on stderr, no traceback), 1 on an
+internal failure.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+)
+
+from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Teach a robot arm a ball game from human brain signals, then let it coach.",
+    pretty_exceptions_enable=False,
+)
+console = Console()
+
+
+def _add_subcommands() -> None:
+    from neurocoach.cli.eeg import data_app, decode_app
+    from neurocoach.cli.experiment import experiment_app
+    from neurocoach.cli.learn import learn_app
+    from neurocoach.cli.robot import robot_app
+
+    app.add_typer(data_app, name="data", help="Simulate, write and read EEG datasets.")
+    app.add_typer(decode_app, name="decode", help="Benchmark the seeds' EEG decoders.")
+    app.add_typer(learn_app, name="learn",
+                  help="Compare learners on noisy brain rewards (seed 000's science).")
+    app.add_typer(experiment_app, name="experiment", help="The seeds' studies.")
+    app.add_typer(robot_app, name="robot",
+                  help="The Jaco arm in MuJoCo: seed 000's robot test (Table V, Fig. 7).")
+
+
+@app.callback()
+def _root() -> None:
+    """Teach a robot arm a ball game from human brain signals, then let it coach."""
+
+
+
+@app.command()
+def demo(
+    size: str = typer.Option("small", help="small (minutes on 2 cores) or paper "
+                             "(seed 000's 10 experts x 36 sessions x 50 throws)."),
+    seed: str = typer.Option("0", help="Random seed of the run (a non-negative integer)."),
+    out: Optional[Path] = typer.Option(
+        None, help="New run directory (default: runs/seed000-<time>); never overwritten."),
+    resume: Optional[Path] = typer.Option(
+        None, help="Continue the stopped run in this directory (its size and seed are kept)."),
+) -> None:
+    """Run seed 000's closed loop on simulated experts, EEG and physics."""
+    from neurocoach.experiments.seed000 import study as seed000
+    from neurocoach.report.seed000_tables import all_tables
+    from neurocoach.store import run_dir as rd
+
+    if resume is not None:
+        if out is not None:
+            raise InputError("give either --out (a new run) or --resume (a stopped run), not both.")
+        run_dir, config, rng_seed = resume, None, 0
+    else:
+        check_option("--size", size, seed000.SIZES)
+        rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
+        config = seed000.Seed000Config.preset(size)
+        run_dir = rd.new_run_dir(out, "seed000", resumable=True)
+    columns = (TextColumn("[bold]seed 000 loop"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    with Progress(*columns, console=console, transient=False) as progress:
+        task = progress.add_task("trials", total=None)
+        results = seed000.run(
+            run_dir, config, rng_seed, resume=resume is not None,
+            advance=lambda k: progress.advance(task, k),
+            on_total=lambda n: progress.update(task, total=n),
+        )
+    for table in all_tables(results):
+        console.print(table)
+    console.print(f"Run directory: {run_dir} (results.json, figures, {'run.sqlite'})")
+
+
+_add_subcommands()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the command, turning bad input into one line and exit status 2."""
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    command = typer.main.get_command(app)
+    try:
+        result = command.main(args=argv, prog_name="neurocoach", standalone_mode=False)
+    except InputError as err:
+        print(f"neurocoach: error: {err}", file=sys.stderr)
+        return 2
+    except typer.Abort:
+        print("neurocoach: aborted", file=sys.stderr)
+        return 1
+    except typer.TyperException as err:  # typer's usage errors: unknown option, bad type
+        if type(err).__name__ == "NoArgsIsHelpError":
+            print(err.format_message())
+            return 0
+        message = " ".join(err.format_message().split())
+        print(f"neurocoach: error: {message}", file=sys.stderr)
+        return 2
+    return result if isinstance(result, int) else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

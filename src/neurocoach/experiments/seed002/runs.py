@@ -1,0 +1,120 @@
+"""What one run of the seed 002 study is: its spec, its random streams, its files, its tests.
+
+A run is one algorithm on one stage and condition with one seed (and, for the EEG
+study, one decoder): :class:`RunSpec`. Its integer seeds come from named child streams
+of the study's seed (:func:`run_seeds`), so every algorithm of a stage, condition and
+seed meets the same evaluation episodes, whatever order the runs go in.
+:func:`evaluate_success` plays those test episodes. The run's directory holds
+:data:`RESULT_FILE` when it is done and :data:`CHECKPOINT_DIR` while it trains.
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from neurocoach.world.precision_ball.env import PrecisionBallEnv
+
+__all__ = ["CHECKPOINT_DIR", "RESULT_FILE", "RunSpec", "evaluate_success", "run_seeds",
+           "stream_seed"]
+
+#: A finished run's results, in its directory.
+RESULT_FILE = "result.json"
+#: A run's last whole checkpoint (written as ``checkpoint.tmp/``, then renamed).
+CHECKPOINT_DIR = "checkpoint"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of the study.
+
+    Attributes
+    ----------
+    algo : str
+        A name of :data:`~neurocoach.experiments.seed002.config.ALGORITHMS`.
+    stage : int
+    condition : str
+        ``"ball:friction"``.
+    seed_index : int
+    eeg_model : str or None
+        ``"raw"`` or ``"surrogate"`` for EEG rewards; None for the env's reward.
+    eeg_accuracy : float or None
+        Balanced accuracy of the decoder (symmetric rates ``1 - accuracy``).
+    """
+
+    algo: str
+    stage: int
+    condition: str
+    seed_index: int
+    eeg_model: str | None = None
+    eeg_accuracy: float | None = None
+
+    @property
+    def run_id(self) -> str:
+        """A file-safe name: ``ddpg_her-s3-bocce_0.4-seed0`` (+ ``-eeg_raw_0.80``)."""
+        cond = self.condition.replace(":", "_")
+        eeg = "" if self.eeg_model is None else f"-eeg_{self.eeg_model}_{self.eeg_accuracy:.2f}"
+        return f"{self.algo}-s{self.stage}-{cond}{eeg}-seed{self.seed_index}"
+
+    @property
+    def eval_key(self) -> str:
+        """Key of the evaluation streams: shared by all algorithms of a stage/condition/seed."""
+        return f"s{self.stage}|{self.condition}|seed{self.seed_index}"
+
+
+def stream_seed(rng_seed: int, key: str) -> np.random.SeedSequence:
+    """The run's child ``SeedSequence`` for a named stream (independent of run order)."""
+    return np.random.SeedSequence(int(rng_seed), spawn_key=(zlib.crc32(key.encode()),))
+
+
+def _int_seed(seq: np.random.SeedSequence) -> int:
+    return int(seq.generate_state(1, dtype=np.uint32)[0] // 4)  # room for + offsets
+
+
+def run_seeds(rng_seed: int, spec: RunSpec) -> dict[str, int]:
+    """A run's integer seeds: ``model``, ``env`` and ``demo`` of its own, ``eval_base``
+    and ``final_base`` shared by every algorithm of its stage, condition and seed."""
+    own = {k: _int_seed(stream_seed(rng_seed, f"{k}|" + spec.run_id))
+           for k in ("model", "env", "demo")}
+    return {**own, **{f"{k}_base": _int_seed(stream_seed(rng_seed, f"{k}|" + spec.eval_key))
+                      for k in ("eval", "final")}}
+
+
+def evaluate_success(model, vecnorm: VecNormalize | None, env: PrecisionBallEnv,
+                     seeds) -> tuple[list[bool], list[float]]:
+    """Play one test episode per seed without exploration; successes and returns.
+
+    Parameters
+    ----------
+    model : stable_baselines3 model, or anything with its ``predict``
+    vecnorm : VecNormalize or None
+        The training normaliser (its statistics normalise the observations).
+    env : PrecisionBallEnv
+        Test environment (the env's own reward: never an EEG wrapper).
+    seeds : iterable of int
+        ``reset(seed=...)`` of each episode.
+    """
+    successes, returns = [], []
+    for s in seeds:
+        obs, _ = env.reset(seed=int(s))
+        total, state, first = 0.0, None, True
+        while True:
+            o = vecnorm.normalize_obs(obs) if vecnorm is not None else obs
+            # state and episode_start carry a plan over the episode (ShotPolicy, SB3's
+            # recurrent policies); the other SB3 policies ignore them
+            action, state = model.predict(o, state=state, episode_start=np.array([first]),
+                                          deterministic=True)
+            first = False
+            obs, reward, term, trunc, info = env.step(np.clip(action, -1.0, 1.0))
+            total += float(reward)
+            if term or trunc:
+                break
+        successes.append(bool(info["is_success"]) and bool(term))
+        returns.append(total)
+    return successes, returns

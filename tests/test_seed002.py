@@ -364,3 +364,54 @@ def test_the_normaliser_floors_each_std_as_baselines_norm_eps_does():
     raw.obs_rms = vn.obs_rms
     assert raw.normalize_obs(obs)["observation"][1] == 5.0
     assert normalizer_epsilon({}) == 1e-8  # SB3's default where a setting has none
+
+
+class _Payload:
+    """Unpickling this writes a marker file: what a run directory from a stranger holds."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return _write_marker, (self.marker,)
+
+
+def _write_marker(path):
+    with open(path, "w") as handle:
+        handle.write("ran")
+
+
+@pytest.mark.parametrize("victim", ["model.zip", "replay_buffer.pkl"])
+def test_a_checkpoint_with_a_replaced_pickle_is_refused_before_loading(tmp_path, victim):
+    import pickle
+    import zipfile
+
+    spec = RunSpec("ddpg", 1, "default:0.1", 0)
+    settings = dict(cfg.algorithm_settings("ddpg", "small"), net_arch=[16, 16])
+    kwargs = dict(algo_class="BaselinesDDPG", her=False, settings=settings, rng_seed=0,
+                  total_timesteps=320, eval_freq=160, n_eval_episodes=1, n_final_episodes=1,
+                  checkpoint_freq=160)
+
+    class Killed(Exception):
+        pass
+
+    def kill_after_170(n, seen=[0]):  # noqa: B006 (a counter)
+        seen[0] += n
+        if seen[0] > 170:
+            raise Killed
+
+    with pytest.raises(Killed):
+        train_run(spec, tmp_path / spec.run_id, advance=kill_after_170, **kwargs)
+    ckpt = tmp_path / spec.run_id / "checkpoint"
+    marker = tmp_path / "ran"
+    evil = pickle.dumps(_Payload(marker))
+    if victim == "model.zip":  # SB3's data entry is cloudpickled
+        with zipfile.ZipFile(ckpt / victim, "w") as z:
+            z.writestr("data", evil)
+    else:
+        (ckpt / victim).write_bytes(evil)
+    with pytest.raises(InputError, match=f"{victim}: changed since the checkpoint was sealed"):
+        train_run(spec, tmp_path / spec.run_id, **kwargs)
+    assert not marker.exists()
+    pickle.loads(evil)  # the payload is live: unpickled, it runs
+    assert marker.exists()

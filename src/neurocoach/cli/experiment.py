@@ -110,6 +110,20 @@ def seed001(
     console.print(f"Run directory: {directory} ({s1.RESULTS_FILENAME}), {elapsed:.1f} s")
 
 
+@experiment_app.command("export-policy")
+def export_policy(
+    run: Path = typer.Argument(..., help="One finished run of a seed002 study of yours: "
+                               "<study>/runs/<run id>."),
+    out: Path = typer.Option(..., help="The .npz file to write; never overwritten."),
+) -> None:
+    """Share a trained seed002 policy without pickle: its weights and config as .npz."""
+    from neurocoach.experiments.seed002.export import export_policy as export
+
+    path = export(run, out)
+    console.print(f"wrote {path}: load it with "
+                  "neurocoach.experiments.seed002.export.load_exported_policy")
+
+
 def _register_seed002() -> None:
     from neurocoach.cli.seed002 import seed002
 

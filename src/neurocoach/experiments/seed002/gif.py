@@ -4,7 +4,7 @@
 module (``python -m``, with ``MUJOCO_GL=egl``), so that MuJoCo's EGL backend is chosen
 before ``mujoco`` is first imported (GLFW needs a display); :func:`render_gif` is that
 subprocess's work. The subprocess's single argument is a JSON job:
-``algo_class``, ``checkpoint`` (a run's ``checkpoint/`` directory), ``stage``,
+``algo_class``, ``checkpoint`` (a run's ``checkpoint/`` directory), ``run_id``, ``stage``,
 ``condition``, ``seed``, ``frames``, ``size`` (pixels) and ``out``. The last frame is
 held for a second. Prints a JSON line with ``frames`` (played), ``success`` and
 ``writer``.
@@ -54,6 +54,7 @@ def write_gif(directory: Path, results, frames: int = 81, size: int = 200,
     algo = run["spec"]["algo"]
     ckpt = directory / "runs" / run["run_id"] / "checkpoint"
     job = {"algo_class": cfg.ALGORITHMS[algo]["class"], "checkpoint": str(ckpt),
+           "run_id": run["run_id"],
            "env_options": cfg.env_options(cfg.algorithm_settings(algo)),
            "stage": run["spec"]["stage"], "condition": run["spec"]["condition"],
            "seed": int(run["seeds"]["final_base"]), "frames": frames, "size": size,
@@ -79,9 +80,11 @@ def render_gif(job: dict[str, Any]) -> dict[str, Any]:
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from neurocoach.experiments.seed002 import models
+    from neurocoach.experiments.seed002.runs import read_checkpoint_state
     from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
     ckpt = Path(job["checkpoint"])
+    read_checkpoint_state(ckpt, job["run_id"])  # its files must be the run's own
     kwargs = cfg.env_kwargs(job["stage"], job["condition"], job.get("env_options"))
     env = PrecisionBallEnv(**kwargs, render_mode="rgb_array", width=job["size"],
                            height=job["size"])

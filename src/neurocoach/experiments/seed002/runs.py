@@ -10,24 +10,32 @@ seed meets the same evaluation episodes, whatever order the runs go in.
 
 from __future__ import annotations
 
+import json
 import zlib
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from neurocoach._validate import InputError
+from neurocoach.store.sealed import check_sealed
 
 if TYPE_CHECKING:
     from stable_baselines3.common.vec_env import VecNormalize
 
     from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
-__all__ = ["CHECKPOINT_DIR", "RESULT_FILE", "RunSpec", "evaluate_success", "run_seeds",
-           "stream_seed"]
+__all__ = ["CHECKPOINT_DIR", "RESULT_FILE", "STATE_FILE", "RunSpec", "evaluate_success",
+           "read_checkpoint_state", "run_seeds", "stream_seed"]
 
 #: A finished run's results, in its directory.
 RESULT_FILE = "result.json"
 #: A run's last whole checkpoint (written as ``checkpoint.tmp/``, then renamed).
 CHECKPOINT_DIR = "checkpoint"
+#: The checkpoint's own record: its step count, the recorder's state and the seal of
+#: its files (:func:`neurocoach.store.sealed.seal_files`).
+STATE_FILE = "state.json"
 
 
 @dataclass(frozen=True)
@@ -118,3 +126,29 @@ def evaluate_success(model, vecnorm: VecNormalize | None, env: PrecisionBallEnv,
         successes.append(bool(info["is_success"]) and bool(term))
         returns.append(total)
     return successes, returns
+
+
+def read_checkpoint_state(checkpoint: str | Path, run_id: str) -> dict:
+    """A checkpoint's state, once every file in it is the one its run sealed.
+
+    Call it before loading anything from the checkpoint: its model, replay buffer and
+    normaliser are pickle-based (:mod:`neurocoach.store.sealed`).
+
+    Raises
+    ------
+    InputError
+        A state file that is not a JSON object with ``timesteps``, or a checkpoint whose
+        files are not the ones this user's run of ``run_id`` sealed.
+    """
+    checkpoint = Path(checkpoint)
+    try:
+        state = json.loads((checkpoint / STATE_FILE).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise InputError(f"{checkpoint / STATE_FILE}: not a readable checkpoint state "
+                         f"({type(err).__name__}); delete the checkpoint to train the run "
+                         "again.") from None
+    if not isinstance(state, dict) or not isinstance(state.get("timesteps"), int):
+        raise InputError(f"{checkpoint / STATE_FILE}: not a checkpoint state (no "
+                         "'timesteps'); delete the checkpoint to train the run again.")
+    check_sealed(checkpoint, state.get("sealed"), run_id, exclude=(STATE_FILE,))
+    return state

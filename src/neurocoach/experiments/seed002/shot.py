@@ -65,10 +65,12 @@ from neurocoach.experiments.seed002.demos import play_demonstrations
 from neurocoach.experiments.seed002.runs import (
     CHECKPOINT_DIR,
     RESULT_FILE,
+    STATE_FILE,
     evaluate_success,
     run_seeds,
 )
 from neurocoach.store.run_dir import write_json_exclusive
+from neurocoach.store.sealed import seal_files
 from neurocoach.world.precision_ball.env import OBSERVATION_SLICES, PrecisionBallEnv
 from neurocoach.world.precision_ball.oracle import strike_plan, textbook_size
 from neurocoach.world.precision_ball.physics import ACTION_PERIOD_S
@@ -324,7 +326,8 @@ class ShotPolicy:
         return (actions[0] if single else actions), plans
 
     def save(self, path: str | Path) -> None:
-        """Write the fitted policy (joblib)."""
+        """Write the fitted policy (joblib: a pickle, safe to load from your own runs
+        only; the study seals it, :mod:`neurocoach.store.sealed`)."""
         import joblib
 
         joblib.dump(self, Path(path))
@@ -332,7 +335,8 @@ class ShotPolicy:
     @staticmethod
     def load(path: str | Path, env: Any = None, device: str = "cpu") -> ShotPolicy:
         """Read a policy written by :meth:`save` (``env``, ``device``: SB3's signature,
-        unused)."""
+        unused). Unpickles the file: check its seal first
+        (:func:`~neurocoach.experiments.seed002.runs.read_checkpoint_state`)."""
         import joblib
 
         policy = joblib.load(Path(path))
@@ -411,7 +415,9 @@ def train_shot_run(spec, run_dir: Path, settings: dict[str, Any], rng_seed: int,
         shutil.rmtree(tmp)
     tmp.mkdir()
     policy.save(tmp / MODEL_FILE)
-    write_json_exclusive(tmp / "state.json", {"timesteps": 0, "demonstrations": demos})
+    write_json_exclusive(tmp / STATE_FILE, {
+        "timesteps": 0, "demonstrations": demos,
+        "sealed": seal_files(tmp, spec.run_id, exclude=(STATE_FILE,))})
     if ckpt.exists():
         shutil.rmtree(ckpt)
     tmp.rename(ckpt)

@@ -49,13 +49,16 @@ from neurocoach.experiments.seed002.demos import attach_demonstrations
 from neurocoach.experiments.seed002.runs import (
     CHECKPOINT_DIR,
     RESULT_FILE,
+    STATE_FILE,
     RunSpec,
     evaluate_success,
+    read_checkpoint_state,
     run_seeds,
     stream_seed,
 )
 from neurocoach.experiments.seed002.shot import train_shot_run
 from neurocoach.store.run_dir import write_json_exclusive
+from neurocoach.store.sealed import seal_files
 from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
 logger = logging.getLogger(__name__)
@@ -163,7 +166,8 @@ class SuccessRecorder(BaseCallback):
         return True
 
 
-def _save_checkpoint(run_dir: Path, model, state: dict[str, Any], off_policy: bool) -> None:
+def _save_checkpoint(run_dir: Path, model, state: dict[str, Any], off_policy: bool,
+                     run_id: str) -> None:
     tmp = run_dir / (CHECKPOINT_DIR + ".tmp")
     old = run_dir / (CHECKPOINT_DIR + ".old")
     if tmp.exists():
@@ -175,8 +179,9 @@ def _save_checkpoint(run_dir: Path, model, state: dict[str, Any], off_policy: bo
     vn = model.get_vec_normalize_env()
     if vn is not None:
         vn.save(str(tmp / "vecnormalize.pkl"))
-    state = dict(state, timesteps=int(model.num_timesteps))
-    write_json_exclusive(tmp / "state.json", state)
+    state = dict(state, timesteps=int(model.num_timesteps),
+                 sealed=seal_files(tmp, run_id, exclude=(STATE_FILE,)))
+    write_json_exclusive(tmp / STATE_FILE, state)
     cur = run_dir / CHECKPOINT_DIR
     if cur.exists():
         if old.exists():
@@ -191,7 +196,7 @@ def _save_checkpoint(run_dir: Path, model, state: dict[str, Any], off_policy: bo
 def _find_checkpoint(run_dir: Path) -> Path | None:
     for name in (CHECKPOINT_DIR, CHECKPOINT_DIR + ".old"):
         p = run_dir / name
-        if (p / "state.json").exists() and (p / "model.zip").exists():
+        if (p / STATE_FILE).exists() and (p / "model.zip").exists():
             return p
     return None
 
@@ -257,7 +262,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
     ckpt = _find_checkpoint(run_dir)
     resumed_from = None
     if ckpt is not None:
-        state = json.loads((ckpt / "state.json").read_text())
+        state = read_checkpoint_state(ckpt, spec.run_id)  # refuses files it did not seal
         resumed_from = int(state["timesteps"])
         env_seed += resumed_from  # fresh episodes after the resume
     venv = agents.make_vec_env(spec.stage, spec.condition, n_envs, env_seed, eeg=eeg,
@@ -298,7 +303,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
 
     def save(m, with_buffer: bool = off_policy) -> None:
         state["wall_s"] = prior_wall + time.perf_counter() - start
-        _save_checkpoint(run_dir, m, state, with_buffer)
+        _save_checkpoint(run_dir, m, state, with_buffer, spec.run_id)
 
     recorder = SuccessRecorder(state, eval_env, eval_base, eval_freq, n_eval_episodes,
                                checkpoint_freq, save=save, advance=advance)

@@ -175,6 +175,8 @@ def _module_strings():
 @pytest.mark.parametrize("module, text", sorted(set(_module_strings())))
 def test_module_paths_written_as_strings_exist(module, text):
     target, _, attribute = text.partition(":")
+    if target not in MODULES and not attribute:  # "package.module.Name": a dotted name
+        target, _, attribute = target.rpartition(".")
     assert target in MODULES, f"{module} names {text!r}, which is no module"
     if attribute:
         source = MODULES[target].read_text()

@@ -43,7 +43,8 @@ from neurocoach.bci.protocol import TrialEvents
 from neurocoach.bci.source import TrialRecording
 from neurocoach.people.throw_parameters import ThrowParameters
 
-__all__ = ["MARKERS", "THROW_CHANNELS", "LSLSessionPlayer", "LSLTrialSource"]
+__all__ = ["MARKERS", "THROW_CHANNELS", "LSLSessionPlayer", "LSLTrialSource", "throw_from_vector",
+           "throw_vector"]
 
 logger = logging.getLogger(__name__)
 
@@ -56,13 +57,15 @@ THROW_CHANNELS: int = 18 + 2 * _N_JOINTS + 6
 velocity (3 + 3)."""
 
 
-def _throw_vector(rec: TrialRecording) -> np.ndarray:
-    t = rec.throw
-    return np.concatenate([rec.action_vector, t.q, t.qdot, t.release_position_m,
+def throw_vector(action_vector: np.ndarray, throw: ThrowParameters) -> np.ndarray:
+    """One tracker sample (:data:`THROW_CHANNELS` numbers) of a throw at release."""
+    t = throw
+    return np.concatenate([action_vector, t.q, t.qdot, t.release_position_m,
                            t.release_velocity_mps]).astype(np.float64)
 
 
-def _throw_from_vector(v: np.ndarray) -> tuple[np.ndarray, ThrowParameters]:
+def throw_from_vector(v: np.ndarray) -> tuple[np.ndarray, ThrowParameters]:
+    """The action vector (18,) and the throw of one tracker sample."""
     j = _N_JOINTS
     return v[:18].copy(), ThrowParameters(v[18:18 + j].copy(), v[18 + j:18 + 2 * j].copy(),
                                           v[18 + 2 * j:21 + 2 * j].copy(), v[21 + 2 * j:].copy())
@@ -161,7 +164,7 @@ class LSLSessionPlayer:
             for marker, field in zip(MARKERS, _FIELDS, strict=True):
                 self._markers.push_sample([marker], timestamp=clock_s + getattr(rec.events,
                                                                                 field))
-            self._throws.push_sample(_throw_vector(rec),
+            self._throws.push_sample(throw_vector(rec.action_vector, rec.throw),
                                      timestamp=clock_s + rec.events.release_s)
             clock_s = stamps[-1] + 1.0 / self.sfreq_hz + gap_s
             n += 1
@@ -255,7 +258,7 @@ class LSLTrialSource:
             raise InputError(f"the throw sample at {stamp:.3f} s falls outside its trial "
                              f"({times[0]:.3f}-{times[-1]:.3f} s); check the tracker's clock.")
         events = TrialEvents(*(t - times[0] for t in times))
-        action, throw = _throw_from_vector(vector)
+        action, throw = throw_from_vector(vector)
         return TrialRecording(eeg_v=eeg, sfreq_hz=self.sfreq_hz, events=events, throw=throw,
                               action_vector=action, success=None, miss_radial_m=None)
 

@@ -36,6 +36,7 @@ def _add_subcommands() -> None:
     from neurocoach.cli.eeg import data_app, decode_app
     from neurocoach.cli.experiment import experiment_app
     from neurocoach.cli.learn import learn_app
+    from neurocoach.cli.live import live_app
     from neurocoach.cli.robot import robot_app
 
     app.add_typer(data_app, name="data", help="Simulate, write and read EEG datasets.")
@@ -43,6 +44,8 @@ def _add_subcommands() -> None:
     app.add_typer(learn_app, name="learn",
                   help="Compare learners on noisy brain rewards (seed 000's science).")
     app.add_typer(experiment_app, name="experiment", help="The seeds' studies.")
+    app.add_typer(live_app, name="live",
+                  help="Run seed 000's and seed 001's experiments online over LSL.")
     app.add_typer(robot_app, name="robot",
                   help="The Jaco arm in MuJoCo: seed 000's robot test (Table V, Fig. 7).")
 

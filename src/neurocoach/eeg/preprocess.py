@@ -22,6 +22,8 @@ returns ``self``, ``NotFittedError`` before ``fit``) is tested by hand instead.
 
 from __future__ import annotations
 
+import functools
+
 import logging
 from collections.abc import Sequence
 
@@ -158,6 +160,14 @@ def chebyshev_bandpass_sos(
     )
 
 
+@functools.lru_cache(maxsize=64)
+def _step_state(sos_bytes: bytes, shape: tuple[int, ...]) -> np.ndarray:
+    """:func:`scipy.signal.sosfilt_zi` of a filter, computed once per filter (read-only)."""
+    zi = scipy.signal.sosfilt_zi(np.frombuffer(sos_bytes, np.float64).reshape(shape))
+    zi.setflags(write=False)
+    return zi
+
+
 def apply_sos(
     sos: np.ndarray, x: np.ndarray, *, causal: bool = True, initial_state: str = "zero"
 ) -> np.ndarray:
@@ -190,7 +200,8 @@ def apply_sos(
         return scipy.signal.sosfiltfilt(sos, x, axis=-1)
     if initial_state == "zero":
         return scipy.signal.sosfilt(sos, x, axis=-1)
-    zi0 = scipy.signal.sosfilt_zi(sos)  # (n_sections, 2), for a unit step
+    exact = np.ascontiguousarray(sos, dtype=np.float64)
+    zi0 = _step_state(exact.tobytes(), exact.shape)  # (n_sections, 2), for a unit step
     lead = x.shape[:-1]
     zi = zi0.reshape((zi0.shape[0],) + (1,) * len(lead) + (2,)) * x[..., 0][None, ..., None]
     y, _ = scipy.signal.sosfilt(sos, x, axis=-1, zi=zi)

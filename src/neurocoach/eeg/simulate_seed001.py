@@ -590,6 +590,68 @@ def simulate_seed001(
     return raw, truth
 
 
+class Seed001Observer:
+    """One simulated observer watching the robot live: the EEG of one movement at a time.
+
+    The live lab cannot simulate a whole run ahead: the robot's next basket depends on
+    what the learner just decoded. Each :meth:`movement` is a short recording of its
+    own (``lead_s`` of background, the stimulus, ``final_s`` after it) with the same
+    brain as :func:`simulate_seed001`: the visual response, the ErrP and its lateral
+    component following the error relative to the basket the observer judges against,
+    the eyes following the robot, blinks, muscle and mains.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Draws the session's mains amplitude and phase.
+    params : Seed001Params
+        The participant in this session.
+    lead_s : float
+        Background before each stimulus, s.
+    """
+
+    def __init__(self, rng: np.random.Generator, params: Seed001Params = SEED001_DEFAULT,
+                 lead_s: float = 1.5) -> None:
+        _check_rng(rng)
+        if not isinstance(params, Seed001Params):
+            raise InputError(f"params must be a Seed001Params; got {type(params).__name__}.")
+        lead_s = check_float("lead_s", lead_s, min_value=0.5, max_value=10.0)
+        self.params = dataclasses.replace(params, countdown_s=1e-3, initial_s=lead_s - 1e-3,
+                                          movements_per_sequence=1, sequences_per_run=1)
+        self.topo = _topographies(params)
+        self.line_amp = params.line_uv * np.exp(rng.normal(0.0, 0.5, len(params.channels)))
+        self.line_phase = float(rng.uniform(0, 2 * np.pi))
+
+    @property
+    def stimulus_s(self) -> float:
+        """Time of the stimulus within each :meth:`movement`'s recording, s."""
+        return self.params.countdown_s + self.params.initial_s
+
+    @property
+    def duration_s(self) -> float:
+        """Length of each :meth:`movement`'s recording, s."""
+        return self.params.run_s
+
+    def movement(self, rng: np.random.Generator, basket: int | None, judged: int) -> np.ndarray:
+        """The EEG of one movement, ``(n_channels, n_times)`` volts.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+        basket : int or None
+            The basket the robot reaches (0-4 from the left); None: no movement (the
+            robot rests; the recording still holds a visual response to the screen).
+        judged : int
+            The basket the observer judges against (0-4): the centre in calibration,
+            the chosen one in the transfer.
+        """
+        gaze = np.array([0 if basket is None else int(basket) - 2])
+        error = np.array([0 if basket is None else int(basket) - int(judged)])
+        x, _ = _simulate_run(rng, self.params, self.topo, gaze, error, self.line_amp,
+                             self.line_phase)
+        return x
+
+
 def _transfer_label(basket0: int, error: int) -> str:
     return f"basket{basket0 + 1}/error{error:+d}"
 

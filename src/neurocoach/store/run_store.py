@@ -19,6 +19,12 @@ Tables
 ``checkpoints``
     Snapshots of learner state (``numpy.savez`` bytes) taken at session ends. The trial
     log is the source of truth; a checkpoint is only a speed-up for resuming.
+``live_trials``
+    A live session's trials (schema 2): the record ``live.json`` holds, as JSON, and the
+    trial's EEG windows (``numpy.savez`` bytes) where the session needs them again
+    (calibration). ``(run_id, trial_index)`` is unique.
+``live_faults``
+    What went wrong during a live session, as it happened (JSON).
 
 The file is opened in WAL mode. :func:`open_existing` checks a store read-only before
 anything writes to it, so a corrupt file or one from a newer schema is reported and left
@@ -45,7 +51,7 @@ from neurocoach._validate import InputError
 
 logger = logging.getLogger(__name__)
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 STORE_FILENAME = "run.sqlite"
 
 _INSERT_RUN = ("INSERT INTO runs (kind, config_json, rng_seed, status, created_at) "
@@ -92,6 +98,19 @@ CREATE TABLE checkpoints (
     n_trials INTEGER NOT NULL,
     blob BLOB NOT NULL,
     UNIQUE (run_id, name)
+);
+CREATE TABLE live_trials (
+    run_id INTEGER NOT NULL REFERENCES runs(run_id),
+    trial_index INTEGER NOT NULL,
+    phase TEXT NOT NULL,
+    record_json TEXT NOT NULL,
+    windows BLOB,
+    UNIQUE (run_id, trial_index)
+);
+CREATE TABLE live_faults (
+    fault_id INTEGER PRIMARY KEY,
+    run_id INTEGER NOT NULL REFERENCES runs(run_id),
+    fault_json TEXT NOT NULL
 );
 """
 
@@ -248,6 +267,48 @@ class RunStore:
             return None
         with np.load(io.BytesIO(row[1])) as data:
             return int(row[0]), {k: data[k] for k in data.files}
+
+    # --------------------------------------------------------- live sessions
+    def add_live_trial(self, run_id: int, record: dict[str, Any],
+                       windows: dict[str, np.ndarray] | None = None) -> None:
+        """Insert and commit one live trial; raises if its index is already stored."""
+        blob = None
+        if windows is not None:
+            buffer = io.BytesIO()
+            np.savez(buffer, **windows)
+            blob = buffer.getvalue()
+        with self._db:
+            self._db.execute(
+                "INSERT INTO live_trials (run_id, trial_index, phase, record_json, windows) "
+                "VALUES (?, ?, ?, ?, ?)",
+                (run_id, int(record["trial"]), str(record["phase"]),
+                 json.dumps(record, sort_keys=True), blob))
+
+    def live_trials(self, run_id: int) -> list[tuple[dict[str, Any], dict[str, np.ndarray] | None]]:
+        """The live trials in order: ``(record, windows or None)`` each."""
+        rows = self._db.execute(
+            "SELECT record_json, windows FROM live_trials WHERE run_id = ? "
+            "ORDER BY trial_index", (run_id,)).fetchall()
+        out = []
+        for record, blob in rows:
+            windows = None
+            if blob is not None:
+                with np.load(io.BytesIO(blob)) as data:  # allow_pickle is False
+                    windows = {k: data[k] for k in data.files}
+            out.append((json.loads(record), windows))
+        return out
+
+    def add_live_fault(self, run_id: int, fault: dict[str, Any]) -> None:
+        """Record one fault of a live session."""
+        with self._db:
+            self._db.execute("INSERT INTO live_faults (run_id, fault_json) VALUES (?, ?)",
+                             (run_id, json.dumps(fault, sort_keys=True)))
+
+    def live_faults(self, run_id: int) -> list[dict[str, Any]]:
+        """The faults of a live session, in order."""
+        rows = self._db.execute("SELECT fault_json FROM live_faults WHERE run_id = ? "
+                                "ORDER BY fault_id", (run_id,)).fetchall()
+        return [json.loads(r[0]) for r in rows]
 
     def close(self) -> None:
         self._db.close()

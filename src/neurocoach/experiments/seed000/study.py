@@ -244,15 +244,25 @@ def _new_automaton(config: Seed000Config, n_actions: int) -> LearningAutomaton:
                              reward=config.reward, penalty=config.penalty)
 
 
-def _apply(automaton: LearningAutomaton, library: ThrowLibrary, trial: Trial) -> None:
-    """What one teaching trial does to the learner (also used when replaying the log)."""
-    if trial.reward is None:
+def learn_from_trial(automaton: LearningAutomaton, library: ThrowLibrary, state: int,
+                     action: int, reward: float | None, params: dict[str, Any]) -> None:
+    """What one teaching trial does to the learner: the SAPM's update, the throw library.
+
+    ``params`` holds the measured throw (``q``, ``qdot``, ``release_position_m``,
+    ``release_velocity_mps``) and the box's ``pan_rad``; a trial without a reward (not
+    used) changes nothing. The closed loop, its resume and the live loop all call this.
+    """
+    if reward is None:
         return
-    automaton.update(trial.state, trial.action, trial.reward > 0)
-    params = {k: np.asarray(v) for k, v in trial.params.items() if k != "pan_rad"}
-    library.add(trial.state, trial.action,
-                ThrowParameters(**params).rotated(-trial.params["pan_rad"]),
-                rewarded=trial.reward > 0)
+    automaton.update(state, action, reward > 0)
+    throw = {k: np.asarray(v) for k, v in params.items() if k != "pan_rad"}
+    library.add(state, action, ThrowParameters(**throw).rotated(-params["pan_rad"]),
+                rewarded=reward > 0)
+
+
+def _apply(automaton: LearningAutomaton, library: ThrowLibrary, trial: Trial) -> None:
+    """What one stored teaching trial does to the learner (also when replaying the log)."""
+    learn_from_trial(automaton, library, trial.state, trial.action, trial.reward, trial.params)
 
 
 def teach(

@@ -155,13 +155,16 @@ class TrainedDecoder:
 
 
 def make_seed001_decoder(channels: list[str], sfreq_hz: float,
-                         epoch_tmin_s: float = EPOCH_TMIN_S, random_state: int = 0
-                         ) -> Pipeline:
+                         epoch_tmin_s: float = EPOCH_TMIN_S, random_state: int = 0,
+                         classifier: str = "adaboost_ft") -> Pipeline:
     """Bipolar derivations, 0.15-0.7 s at 64 Hz, AdaBoost over functional trees.
 
-    Input: epochs ``(n_epochs, len(channels), n_times)``, volts.
+    Input: epochs ``(n_epochs, len(channels), n_times)``, volts. ``classifier`` names
+    another of :func:`~neurocoach.eeg.decoders.make_classifier`'s on the same features
+    (``"lda_shrinkage"``: ours, a hundred times faster to decide).
     """
-    clf = make_classifier("adaboost_ft", random_state=random_state)
+    clf = make_classifier(classifier, **({"random_state": random_state}
+                                         if classifier == "adaboost_ft" else {}))
     return Pipeline([("bipolar", BipolarMontage(list(channels), SEED001_BIPOLAR_PAIRS)),
                      ("window", TimeWindowSamples(sfreq_hz, epoch_tmin_s))] + clf.steps)
 

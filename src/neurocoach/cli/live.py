@@ -1,0 +1,192 @@
+"""The ``neurocoach live`` commands: run a session online, play a virtual lab, replay.
+
+``neurocoach live virtual-lab --paradigm seed000|seed001 [--size small|paper] [--trials N]
+[--seed N] [--speed X]`` plays the lab (simulated people as LSL streams) until the
+session says it is complete. ``neurocoach live run --paradigm ... [--config lab.yaml]
+--out DIR`` (or ``--resume DIR``) runs the session against the lab's streams and ends by
+itself when it is complete; ``neurocoach live replay DIR --out DIR2 [--speed X]`` plays
+a session's recording back through the same loop. Bad input raises
+:class:`~neurocoach._validate.InputError`, which ``neurocoach``'s entry point prints as
+one line with exit status 2.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+)
+
+from neurocoach._validate import (
+    MAX_SEED,
+    InputError,
+    check_float,
+    check_option,
+    parse_int,
+)
+from neurocoach.cli._options import as_options
+
+__all__ = ["live_app"]
+
+logger = logging.getLogger(__name__)
+
+live_app = typer.Typer(add_completion=False, no_args_is_help=True,
+                       help="Run seed 000's and seed 001's experiments online over LSL.",
+                       pretty_exceptions_enable=False)
+console = Console()
+
+_PARADIGMS = ("seed000", "seed001")
+_SIZES = ("small", "paper")
+
+
+def _speed(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"--speed must be a number in [0.01, 10000]; got {text!r}.") from None
+    return check_float("--speed", value, min_value=0.01, max_value=10_000.0)
+
+
+@live_app.callback()
+def _root() -> None:
+    """Run seed 000's and seed 001's experiments online over LSL."""
+
+
+@live_app.command("virtual-lab")
+def virtual_lab(
+    paradigm: str = typer.Option(..., help="seed000 (experts throwing, 7 ch at 200 Hz) or "
+                                 "seed001 (an observer of the robot, 32 ch at 256 Hz)."),
+    size: str = typer.Option("small", help="small or paper: the session it expects."),
+    trials: Optional[str] = typer.Option(None, help="Online trials it expects."),
+    seed: str = typer.Option("0", help="Random seed of the simulated people."),
+    speed: str = typer.Option("1", help="Times real time (1: a live session)."),
+) -> None:
+    """Publish simulated people as a lab's LSL streams until the session is complete."""
+    from neurocoach.experiments.live.virtual_lab import VirtualLab
+
+    check_option("--paradigm", paradigm, _PARADIGMS)
+    check_option("--size", size, _SIZES)
+    n = None if trials is None else parse_int("--trials", trials, min_value=1,
+                                              max_value=1_000_000)
+    lab = VirtualLab(paradigm, size=size, n_trials=n,
+                     rng_seed=parse_int("--seed", seed, min_value=0, max_value=MAX_SEED),
+                     speed=_speed(speed))
+    console.print(f"virtual lab: {paradigm}, {lab.sfreq_hz:g} Hz, {len(lab.channels)} "
+                  f"channels, x{lab.speed:g} real time; streams neurocoach-lab-eeg, "
+                  "-markers" + (", -tracker" if paradigm == "seed000" else "") +
+                  ". Start 'neurocoach live run' now; Ctrl-C stops.")
+    try:
+        served = lab.run()
+    except KeyboardInterrupt:
+        lab.stop_event.set()
+        console.print("virtual lab stopped.")
+        raise typer.Exit(130) from None
+    console.print(f"virtual lab: the session is complete; {served['trials']} trials, "
+                  f"{served['stream_s']:.0f} s of stream.")
+
+
+def _run(session, total: int) -> dict:
+    columns = (TextColumn("[bold]live {task.description}"), BarColumn(), MofNCompleteColumn(),
+               TimeElapsedColumn())
+    with Progress(*columns, console=console, transient=False) as progress:
+        task = progress.add_task("connecting", total=total)
+        session.on_status = lambda s: progress.update(
+            task, completed=s["trial"], description=s["phase"])
+        try:
+            return session.run()
+        except KeyboardInterrupt:
+            session.stop("Ctrl-C")
+            raise
+
+
+def _print_results(result: dict, run_dir: Path) -> None:
+    from neurocoach.report.live_tables import summary_lines
+
+    for line in summary_lines(result):
+        console.print(line)
+    console.print(f"Run directory: {run_dir} (live.json, run.sqlite, "
+                  f"{result.get('recording') or 'no recording'})")
+
+
+@live_app.command("run")
+def run(
+    paradigm: str = typer.Option(..., help="seed000 or seed001."),
+    size: str = typer.Option("small", help="small (a couple of minutes at real time) or "
+                             "paper (the seed's session)."),
+    trials: Optional[str] = typer.Option(None, help="Online trials (default: the size's)."),
+    config: Optional[Path] = typer.Option(None, help="The lab's YAML config (streams, "
+                                          "channels, protocol times); default: the virtual "
+                                          "lab's streams."),
+    seed: str = typer.Option("0", help="Random seed of the session."),
+    out: Optional[Path] = typer.Option(None, help="New run directory (default: "
+                                       "runs/live-<time>); never overwritten."),
+    resume: Optional[Path] = typer.Option(None, help="Continue the stopped session in this "
+                                          "directory (its config and seed are kept)."),
+) -> None:
+    """Run an online session against the lab's LSL streams; ends when it is complete."""
+    from neurocoach.bci.live.config import load_lab_config
+    from neurocoach.experiments.live.session import LiveSession
+    from neurocoach.store import run_dir as rd
+
+    check_option("--paradigm", paradigm, _PARADIGMS)
+    check_option("--size", size, _SIZES)
+    if resume is not None:
+        if out is not None:
+            raise InputError("give either --out (a new session) or --resume (a stopped "
+                             "session), not both.")
+        session = LiveSession(resume, None, resume=True)
+        run_dir = resume
+    else:
+        rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
+        n = None if trials is None else parse_int("--trials", trials, min_value=1,
+                                                  max_value=1_000_000)
+        with as_options({"online_trials": "--trials", "size": "--size"}):
+            lab = load_lab_config(config, paradigm, size, online_trials=n)
+        run_dir = rd.new_run_dir(out, "live", resumable=True)
+        session = LiveSession(run_dir, lab, rng_seed)
+    total = session.config.calibration_trials + session.config.online_trials
+    try:
+        result = _run(session, total)
+    except KeyboardInterrupt:
+        console.print(f"stopped at trial {len(session.records)}; every trial so far is in "
+                      f"{run_dir / 'run.sqlite'}. Continue with: neurocoach live run "
+                      f"--paradigm {session.config.paradigm} --resume {run_dir}")
+        raise typer.Exit(130) from None
+    if result.get("stopped"):
+        console.print(f"stopped at trial {result['trials']}; continue with: neurocoach live "
+                      f"run --paradigm {session.config.paradigm} --resume {run_dir}")
+        return
+    _print_results(result, run_dir)
+
+
+@live_app.command("replay")
+def replay(
+    run_dir: Path = typer.Argument(..., help="A live session's run directory."),
+    out: Optional[Path] = typer.Option(None, help="New run directory for the replay "
+                                       "(default: runs/live-replay-<time>)."),
+    speed: str = typer.Option("1", help="Times the original session's pace."),
+) -> None:
+    """Play a session's recording back through the same loop; the same decisions."""
+    from neurocoach.experiments.live.replay import replay_session
+    from neurocoach.store import run_dir as rd
+
+    factor = _speed(speed)
+    if not Path(run_dir).is_dir():
+        raise InputError(f"{run_dir}: no such run directory; give a live session's.")
+    target = rd.new_run_dir(out, "live-replay")
+    result = replay_session(run_dir, target, factor)
+    _print_results(result, target)
+    same = result.get("same_decisions")
+    if same is not None:
+        console.print("every trial's decision equals the original's" if same else
+                      "[bold red]decisions differ from the original's[/bold red] (see "
+                      "live.json)")

@@ -1,0 +1,132 @@
+"""What both live paradigms share: the source's time base, trial records, latency figures.
+
+A virtual lab (or a replay) may play faster than real time. It says so in its EEG
+stream's description (``<neurocoach><speed>``, ``<origin_stream_s>``,
+``<origin_local_s>``): its time stamps run on a stream clock that advances ``speed``
+times faster than the local clock from those origins. :class:`StreamClock` maps a
+stream time stamp to the local clock, so a decision's latency is measured from the
+moment its window's last sample was sent, at any speed; a real amplifier has no such
+description and its stamps are the local clock itself (after LSL's clock correction).
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import sklearn
+
+__all__ = ["StreamClock", "TrialRecord", "fast_checks", "latency_summary",
+           "timing_description"]
+
+
+@dataclass(frozen=True)
+class StreamClock:
+    """A source's time base: ``local = origin_local_s + (stamp - origin_stream_s) / speed``."""
+
+    speed: float = 1.0
+    origin_stream_s: float = 0.0
+    origin_local_s: float = 0.0
+
+    @classmethod
+    def from_info(cls, info) -> StreamClock:
+        """The time base an LSL stream's description declares (identity when none)."""
+        try:
+            node = info.desc.child("neurocoach")
+            if node.empty():
+                return cls()
+            return cls(float(node.child_value("speed")),
+                       float(node.child_value("origin_stream_s")),
+                       float(node.child_value("origin_local_s")))
+        except (ValueError, AttributeError):
+            return cls()
+
+    def to_local(self, stamp_s: float) -> float:
+        """The local-clock time of a stream time stamp."""
+        return self.origin_local_s + (float(stamp_s) - self.origin_stream_s) / self.speed
+
+    def to_stream(self, local_s: float) -> float:
+        """The stream time stamp of a local-clock time."""
+        return self.origin_stream_s + (float(local_s) - self.origin_local_s) * self.speed
+
+
+def timing_description(info, clock: StreamClock) -> None:
+    """Write ``clock`` into an outlet's stream description (before the outlet exists)."""
+    node = info.desc.append_child("neurocoach")
+    node.append_child_value("speed", repr(float(clock.speed)))
+    node.append_child_value("origin_stream_s", repr(float(clock.origin_stream_s)))
+    node.append_child_value("origin_local_s", repr(float(clock.origin_local_s)))
+
+
+@dataclass
+class TrialRecord:
+    """One trial as ``live.json`` holds it (and the store, and the decision stream).
+
+    Attributes
+    ----------
+    trial : int
+        Running index over the session, calibration first.
+    phase : {"calibration", "online"}
+    decision : str or None
+        What the loop decided (seed 000: ``"hit"``/``"miss"``/``"unused"``; seed 001:
+        the decoded class); None for calibration and excluded trials.
+    reward : float or None
+        What the learner received (None: not used).
+    latency_ms : float or None
+        From the local-clock time of the window's last sample to the push of the
+        decision.
+    deadline_met : bool or None
+    excluded : bool
+    reason : str or None
+        Why an excluded trial was excluded.
+    extra : dict
+        The paradigm's own fields (state, action, truth, probabilities...).
+    """
+
+    trial: int
+    phase: str
+    decision: str | None = None
+    reward: float | None = None
+    latency_ms: float | None = None
+    deadline_met: bool | None = None
+    excluded: bool = False
+    reason: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON: the record's fields, ``extra`` merged in."""
+        out = asdict(self)
+        extra = out.pop("extra")
+        return {**out, **extra}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrialRecord:
+        """The record :meth:`to_dict` wrote."""
+        own = {k: data[k] for k in ("trial", "phase", "decision", "reward", "latency_ms",
+                                    "deadline_met", "excluded", "reason") if k in data}
+        return cls(**own, extra={k: v for k, v in data.items() if k not in own})
+
+
+def latency_summary(records: list[TrialRecord]) -> dict[str, float | int | None]:
+    """``p50``, ``p99``, ``max`` latency (ms) over decided trials, and their count."""
+    values = np.array([r.latency_ms for r in records
+                       if r.latency_ms is not None and not r.excluded], float)
+    if values.size == 0:
+        return {"p50": None, "p99": None, "max": None, "n": 0}
+    return {"p50": float(np.percentile(values, 50)), "p99": float(np.percentile(values, 99)),
+            "max": float(values.max()), "n": int(values.size)}
+
+
+@contextmanager
+def fast_checks():
+    """scikit-learn without its per-call input checks, for a window the loop has checked.
+
+    The buffer refuses NaN and infinite samples before a window reaches a decoder
+    (:class:`~neurocoach.bci.live.buffer.SampleBuffer`), so scikit-learn's finiteness
+    and parameter checks are skipped (``assume_finite``, ``skip_parameter_validation``):
+    the same decision, a millisecond sooner.
+    """
+    with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+        yield

@@ -10,7 +10,6 @@ ErrP (balanced accuracy well above 0.5), and a label-permutation test must not.
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import mne
 import numpy as np
@@ -72,7 +71,8 @@ def test_bnci_layout_through_the_errp_benchmark(tmp_path, observer):
     perm = result["tables"]["permutation_errp_lda"]
     assert perm["p_value"] < 0.2
     on_disk = json.loads((out / "benchmark.json").read_text())
-    assert on_disk["tables"]["classifiers"] == json.loads(json.dumps(result["tables"]["classifiers"]))
+    expected = json.loads(json.dumps(result["tables"]["classifiers"]))
+    assert on_disk["tables"]["classifiers"] == expected
     assert (out / "errp_classifiers.csv").exists() and (out / "errp_grand_average.png").exists()
 
 

@@ -20,6 +20,7 @@ from sklearn.utils.estimator_checks import parametrize_with_checks
 from threadpoolctl import threadpool_limits
 
 from neurocoach._validate import InputError
+from neurocoach.eeg.channel_selection import AnovaChannelSelector
 from neurocoach.eeg.decoders import (
     CLASSIFIERS,
     SVM_GRID,
@@ -34,7 +35,6 @@ from neurocoach.eeg.evaluation import cross_validate, permutation_test, wilson_i
 from neurocoach.eeg.features import AAR
 from neurocoach.eeg.filters import Bandpass, Notch, Resample
 from neurocoach.eeg.persistence import load_detector, save_detector
-from neurocoach.eeg.channel_selection import AnovaChannelSelector
 from neurocoach.eeg.sklearn_adapter import Epochs2D
 from neurocoach.experiments.decode.reported import SEED001_CONFUSION, derived_accuracies
 

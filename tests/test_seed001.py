@@ -8,8 +8,8 @@ from typer.testing import CliRunner
 
 from neurocoach._validate import InputError
 from neurocoach.cli.experiment import experiment_app
-from neurocoach.experiments.seed001 import study as s1
 from neurocoach.experiments.decode.reported import SEED001_CONFUSION, derived_accuracies
+from neurocoach.experiments.seed001 import study as s1
 from neurocoach.learn.basket_learners import (
     PosteriorConfig,
     QLearningConfig,

@@ -8,8 +8,8 @@ import pytest
 
 from neurocoach._validate import InputError
 from neurocoach.eeg.simulate_seed001 import SEED001_DEFAULT, simulate_seed001
-from neurocoach.experiments.seed001 import study as s1
 from neurocoach.experiments.seed001 import simulation as ss
+from neurocoach.experiments.seed001 import study as s1
 
 LOUD = dataclasses.replace(SEED001_DEFAULT, snr=8.0)
 

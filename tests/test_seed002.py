@@ -14,16 +14,16 @@ from typer.testing import CliRunner  # noqa: E402
 
 from neurocoach._validate import InputError  # noqa: E402
 from neurocoach.cli.seed002 import seed002  # noqa: E402
-from neurocoach.experiments.seed002 import study as s2  # noqa: E402
 from neurocoach.experiments.seed002 import config as cfg  # noqa: E402
+from neurocoach.experiments.seed002 import study as s2  # noqa: E402
 from neurocoach.experiments.seed002.agents import (  # noqa: E402
     BaselinesDDPG,
     baselines_exploration,
     make_vec_env,
 )
 from neurocoach.experiments.seed002.config import parse_condition  # noqa: E402
-from neurocoach.experiments.seed002.models import build_model  # noqa: E402
 from neurocoach.experiments.seed002.gif import write_gif  # noqa: E402
+from neurocoach.experiments.seed002.models import build_model  # noqa: E402
 from neurocoach.experiments.seed002.reported import SEED002_REPORTED  # noqa: E402
 from neurocoach.experiments.seed002.runs import RunSpec  # noqa: E402
 from neurocoach.experiments.seed002.train import train_run  # noqa: E402

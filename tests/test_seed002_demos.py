@@ -11,12 +11,12 @@ from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 from neurocoach._validate import InputError  # noqa: E402
 from neurocoach.experiments.seed002 import config as cfg  # noqa: E402
 from neurocoach.experiments.seed002.agents import make_vec_env  # noqa: E402
-from neurocoach.experiments.seed002.models import build_model, load_model  # noqa: E402
 from neurocoach.experiments.seed002.demos import (  # noqa: E402
     DemoDDPG,
     attach_demonstrations,
     play_demonstrations,
 )
+from neurocoach.experiments.seed002.models import build_model, load_model  # noqa: E402
 
 
 def _model(stage=2, **overrides):

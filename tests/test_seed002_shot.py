@@ -9,6 +9,7 @@ pytest.importorskip("sklearn")
 
 from neurocoach._validate import InputError  # noqa: E402
 from neurocoach.experiments.seed002.demos import play_demonstrations  # noqa: E402
+from neurocoach.experiments.seed002.runs import RunSpec, evaluate_success  # noqa: E402
 from neurocoach.experiments.seed002.shot import (  # noqa: E402
     FEATURE_NAMES,
     ShotPolicy,
@@ -16,7 +17,6 @@ from neurocoach.experiments.seed002.shot import (  # noqa: E402
     fit_from_demonstrations,
     shot_features,
 )
-from neurocoach.experiments.seed002.runs import RunSpec, evaluate_success  # noqa: E402
 from neurocoach.world.precision_ball.env import PrecisionBallEnv  # noqa: E402
 from neurocoach.world.precision_ball.oracle import PhysicsOracle, textbook_size  # noqa: E402
 

@@ -23,7 +23,6 @@ returns ``self``, ``NotFittedError`` before ``fit``) is tested by hand instead.
 from __future__ import annotations
 
 import functools
-
 import logging
 from collections.abc import Sequence
 

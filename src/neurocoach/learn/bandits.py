@@ -14,8 +14,9 @@ change the state), so these are the natural baselines for "which throw wins here
     Beta(1, 1) prior in the mean.
 ``ThompsonSampling``
     (Thompson 1933; Agrawal & Goyal 2012, "Analysis of Thompson sampling for the
-    multi-armed bandit problem", COLT.) Draw each arm's success probability from the reward model's posterior and play the
-    largest draw: Beta(1 + k, 1 + n - k) on the decoded bits (``"raw"``), the
+    multi-armed bandit problem", COLT.) Draw each arm's success probability from the
+    reward model's posterior and play the largest draw: Beta(1 + k, 1 + n - k) on the
+    decoded bits (``"raw"``), the
     noisy-channel posterior (``"posterior"``), or a normal around the mean surrogate
     reward (``"surrogate"``).
 

@@ -9,7 +9,8 @@
     ``Q_A + Q_B``. This is the seed's "DQL1".
 ``MaxminQLearning`` with two tables
     (Lan, Pan, Fyshe & White 2020, "Maxmin Q-learning: controlling the estimation bias
-    of Q-learning", ICLR.) ``Q_min = min(Q_1, Q_2)``; each trial updates one table, chosen at random, toward
+    of Q-learning", ICLR.) ``Q_min = min(Q_1, Q_2)``; each trial updates one table,
+    chosen at random, toward
     ``r + gamma max_a' Q_min(s', a')``; behaviour and plan use ``Q_min``. With two
     tables it is the tabular form of the clipped double Q-learning of Fujimoto, van Hoof
     & Meger (2018, TD3): the minimum of two estimates replaces the maximum's upward bias

@@ -39,7 +39,8 @@ contacts) has ``solref`` (0.004 s, 1), twice the step, instead of the model's
 (0.01 s, 1): with 0.01 s a ball falling onto the plate at 2 m/s sank 5.6 mm, touched
 the neighbouring pieces' top edges, whose contact normals lean outward, and rolled
 (dropped 13 cm from the centre, it came to rest at 18 cm); with 0.004 s it stays
-where it falls. Both are critically damped: the ball does not bounce. A tennis ball does (ITF rebound test: 135-147 cm from a 254 cm drop), but a
+where it falls. Both are critically damped: the ball does not bounce. A tennis ball
+does (ITF rebound test: 135-147 cm from a 254 cm drop), but a
 4-5 ms impact cannot be resolved at a 2 ms step: with a contact time constant of 4-5 ms
 and damping ratio 0.1-0.15, our 254 cm drop test rebounded to 1.7-8.4 m, mostly above
 its drop height (energy gained). So rim hits end with the ball rolling in or off, not

@@ -29,8 +29,8 @@ import csv
 import logging
 import time
 from collections.abc import Callable
-from importlib import metadata
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 

@@ -163,6 +163,19 @@ def _fitted_decoders():
     out["seed 001 decoder"] = (make_seed001_decoder(list(SEED001_CHANNELS), 256.0), epochs,
                                np.arange(60) % 5)
     out["xdawn + tangent space"] = (make_xdawn_ts_lr(2), epochs, y)
+    # the building blocks a lab may put in a detector of its own
+    from sklearn.pipeline import make_pipeline
+
+    from neurocoach.eeg.channel_selection import AnovaChannelSelector
+    from neurocoach.eeg.erp_features import Flatten
+    from neurocoach.eeg.features import AAR
+    from neurocoach.eeg.filters import Bandpass, Notch, Resample
+
+    out["filters, resampling, channel selection"] = (make_pipeline(
+        Notch(50.0, 256.0), Bandpass(0.5, 10.0, 256.0), Resample(256.0, 64.0),
+        AnovaChannelSelector(4), Flatten(), make_classifier("lda_shrinkage")), epochs, y)
+    out["AAR"] = (make_pipeline(AAR(), make_classifier("lda_shrinkage")),
+                  epochs[:, :2, :100], y)
     return out
 
 

@@ -35,9 +35,13 @@ _ARRAYS = {f"numpy.{name}" for name in ("ndarray", "float64", "float32", "int64"
                                         "int8", "uint8", "bool_", "bool", "complex128")}
 _ESTIMATORS = {
     # neurocoach's transformers and classifiers
+    "neurocoach.eeg.channel_selection.AnovaChannelSelector",
     "neurocoach.eeg.decoders.CascadeForwardNet", "neurocoach.eeg.decoders.FunctionalTree",
-    "neurocoach.eeg.erp_features.TimeWindowSamples", "neurocoach.eeg.features.AARFeatures",
+    "neurocoach.eeg.erp_features.Flatten", "neurocoach.eeg.erp_features.TimeWindowSamples",
+    "neurocoach.eeg.features.AAR", "neurocoach.eeg.features.AARFeatures",
     "neurocoach.eeg.features.BinMeans", "neurocoach.eeg.features.WaveletEnergy",
+    "neurocoach.eeg.filters.Bandpass", "neurocoach.eeg.filters.Notch",
+    "neurocoach.eeg.filters.Resample",
     "neurocoach.eeg.montages.BipolarMontage", "neurocoach.eeg.preprocess.ChebyshevBandpass",
     "neurocoach.eeg.preprocess.CommonAverageReference",
     "neurocoach.eeg.preprocess.PickChannels", "neurocoach.eeg.preprocess.TimeWindow",

@@ -299,8 +299,9 @@ class Seed001Config:
         if self.sim_target is not None:
             check_int("sim_target", self.sim_target, min_value=1, max_value=N_BASKETS)
         if self.decoder_path is not None and len(self.participants) != 1:
-            raise InputError("decoder_path is one participant's decoder: give one participant "
-                             "('P1' or 'P2') with it.", parameter="decoder_path")
+            raise InputError("participants must name one participant ('P1' or 'P2') when a "
+                             "decoder is given: a decoder is one participant's.",
+                             parameter="participants")
 
     @classmethod
     def preset(cls, size: str, runs: int | None = None, **kwargs) -> "Seed001Config":

@@ -101,14 +101,19 @@ class SampleBuffer:
         return np.arange(start, stop) % self.capacity
 
     def index_at(self, time_s: float) -> int | None:
-        """Running index of the first kept sample stamped at or after ``time_s``.
+        """Running index of the kept sample nearest ``time_s`` (a tie: the later one).
 
-        None while no sample that late has arrived.
+        The first sample stamped at or after ``time_s`` minus half a sampling interval:
+        an event stamped on a sample's time finds that sample whatever the few
+        microseconds by which two inlets' clock corrections differ (at or after
+        ``time_s`` exactly would move the window by a sample with them). None while no
+        sample that late has arrived.
         """
-        if self.n_received == 0 or self.last_stamp is None or self.last_stamp < time_s:
+        earliest = time_s - 0.5 * self.interval_s
+        if self.n_received == 0 or self.last_stamp is None or self.last_stamp < earliest:
             return None
         slots = self._slots(self.first_kept, self.n_received)
-        k = int(np.searchsorted(self._stamps[slots], time_s - 1e-9))
+        k = int(np.searchsorted(self._stamps[slots], earliest))
         return self.first_kept + k
 
     def stamp(self, index: int) -> float:

@@ -27,10 +27,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from neurocoach._validate import InputError, check_float, check_int, check_option
 
-__all__ = ["PARADIGMS", "SIZES", "LabConfig", "Seed000Protocol", "Seed001Protocol",
-           "StreamSpec", "load_lab_config", "virtual_lab_streams"]
+__all__ = ["MIN_CALIBRATION", "PARADIGMS", "SIZES", "LabConfig", "Seed000Protocol",
+           "Seed001Protocol", "StreamSpec", "load_lab_config", "virtual_lab_streams"]
 
 PARADIGMS: tuple[str, ...] = ("seed000", "seed001")
 SIZES: tuple[str, ...] = ("small", "paper")
@@ -143,6 +145,9 @@ TRIALS: dict[str, dict[str, tuple[int, int]]] = {
     "seed000": {"small": (24, 16), "paper": (1800, 1800)},
     "seed001": {"small": (30, 30), "paper": (600, 200)},
 }
+#: The fewest calibration trials: seed 000's 5-fold CV needs 5 hits and 5 misses; seed
+#: 001's 5 moves to each of its 5 baskets.
+MIN_CALIBRATION: dict[str, int] = {"seed000": 10, "seed001": 25}
 _CHANNELS = {
     "seed000": ("C3", "C4", "P3", "P4", "Fz", "Cz", "Pz"),
     "seed001": None,  # the seed's 32 (neurocoach.eeg.simulate_seed001.SEED001_CHANNELS)
@@ -210,8 +215,8 @@ class LabConfig:
             object.__setattr__(self, "calibration_trials", calibration)
         if not self.online_trials:
             object.__setattr__(self, "online_trials", online)
-        check_int("calibration_trials", self.calibration_trials, min_value=10,
-                  max_value=100_000)
+        check_int("calibration_trials", self.calibration_trials,
+                  min_value=MIN_CALIBRATION[self.paradigm], max_value=100_000)
         check_int("online_trials", self.online_trials, min_value=1, max_value=1_000_000)
         if not self.streams:
             object.__setattr__(self, "streams", virtual_lab_streams(self.paradigm))
@@ -278,7 +283,11 @@ class LabConfig:
                 if "source_id" not in spec:
                     raise InputError(f"{where}: streams.{key}.source_id is missing; pin every "
                                      "stream by its source id (LSL has no authentication).")
-                built[key] = StreamSpec(**{**dataclasses.asdict(defaults[key]), **spec})
+                try:
+                    built[key] = StreamSpec(**{**dataclasses.asdict(defaults[key]), **spec})
+                except InputError as err:
+                    raise InputError(f"{where}: streams.{key}: {err}",
+                                     parameter=err.parameter) from None
             kwargs["streams"] = built
         if "protocol" in data:
             protocol = data["protocol"]
@@ -287,7 +296,10 @@ class LabConfig:
                 raise InputError(f"{where}: protocol must be a mapping of "
                                  f"{sorted(f.name for f in dataclasses.fields(want))}.")
             _unknown(protocol, {f.name for f in dataclasses.fields(want)}, f"{where}: protocol")
-            kwargs["protocol"] = want(**protocol)
+            try:
+                kwargs["protocol"] = want(**protocol)
+            except InputError as err:
+                raise InputError(f"{where}: {err}", parameter=err.parameter) from None
         try:
             return cls(**kwargs)
         except InputError as err:
@@ -311,8 +323,6 @@ def load_lab_config(path: str | Path | None, paradigm: str, size: str = "small",
     paradigm is refused. ``overrides`` (not None) replace fields, e.g.
     ``online_trials`` from ``--trials``.
     """
-    import yaml
-
     data: dict[str, Any] = {"paradigm": paradigm, "size": size}
     where = "lab config"
     if path is not None:

@@ -5,10 +5,13 @@ host, when the lab's config names one; never by name alone, since LSL has no
 authentication), opens an inlet with liblsl's clock synchronisation, and pulls whatever
 has arrived without blocking. Twice a second it reads liblsl's clock offset for the
 source (kept by :class:`~neurocoach.bci.live.clock.ClockMonitor`); liblsl raises there
-as soon as the source is gone, and the stream is then *lost*: a search thread looks for
-it again by its source id and opens it, so an outlet restarted with a new uid is back
-within a fraction of a second of its return. Only the loop's thread touches an open
-inlet. The transport is mne-lsl's bundled liblsl (:mod:`mne_lsl.lsl`); what is written
+when the source is gone, and the stream is then *lost*: a watch thread looks for it
+again by its source id and opens it. liblsl does not always tell an inlet that its
+outlet went away (while the sending program runs on, its clock service answers, and
+the dead connection may simply stay silent), so the same thread also asks, twice a
+second, which stream now holds the source id: a newer one (a restarted outlet, a new
+uid) replaces the one held, as a loss and a recovery. Only the loop's thread touches
+an open inlet. The transport is mne-lsl's bundled liblsl (:mod:`mne_lsl.lsl`); what is written
 here is the pinning, the loss detection and the recovery.
 """
 
@@ -31,6 +34,7 @@ logger = logging.getLogger(__name__)
 
 _CLOCK_PERIOD_S = 0.5
 _SEARCH_PERIOD_S = 0.1
+_WATCH_PERIOD_S = 0.5  # how often a connected stream's source id is looked up again
 _FIRST_OFFSET_TIMEOUT_S = 3.0
 _MAX_CHUNK = 4096
 
@@ -112,12 +116,15 @@ class PinnedInlet:
         self.lost = False
         self.clock = ClockMonitor()
         self._inlet = None
-        self._ready = None  # (inlet, info, offset) opened by the search thread
+        self._ready = None  # (inlet, offset) opened by the watch thread
         self._events: list[StreamEvent] = []
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self._search: threading.Thread | None = None
+        self._wake = threading.Event()  # the loop found the stream lost: search now
+        self._watch: threading.Thread | None = None
         self._next_clock = 0.0
+        self._connected_once = False
+        self._refusal = ""
 
     # -------------------------------------------------------------- connecting
     def connect(self) -> None:
@@ -136,6 +143,8 @@ class PinnedInlet:
             raise InputError(f"the {self.role} stream {self.spec.source_id!r} went away while "
                              f"opening ({type(err).__name__}); start it again.") from None
         self._use(inlet, offset)
+        self._connected_once = True
+        self._start_watch()
 
     def connect_in_background(self) -> None:
         """Look for the stream in a thread until it appears, then open it.
@@ -144,7 +153,7 @@ class PinnedInlet:
         virtual lab listening to the session's cues).
         """
         self.lost = True
-        self._start_search(initial=True)
+        self._start_watch()
 
     def _use(self, inlet, offset: float) -> None:
         from mne_lsl.lsl import local_clock
@@ -154,36 +163,46 @@ class PinnedInlet:
         self.clock.add(local_clock(), offset)
         self._next_clock = time.monotonic() + _CLOCK_PERIOD_S
 
-    def _start_search(self, initial: bool = False) -> None:
-        if self._search is not None and self._search.is_alive():
-            return
-        self._search = threading.Thread(target=self._find_again, args=(initial,),
-                                        name=f"find-{self.role}", daemon=True)
-        self._search.start()
+    def _start_watch(self) -> None:
+        if self._watch is None:
+            self._watch = threading.Thread(target=self._watch_source, name=f"watch-{self.role}",
+                                           daemon=True)
+            self._watch.start()
 
-    def _find_again(self, initial: bool) -> None:
+    def _watch_source(self) -> None:
+        """Open the stream again when it is lost, or when a newer one holds its source id."""
         while not self._stop.is_set():
+            with self._lock:
+                waiting = self._ready is not None  # the loop has not taken the last one
+            if waiting or not self.lost:
+                self._wake.wait(0.05 if waiting else _WATCH_PERIOD_S)
+                self._wake.clear()
+                if self._stop.is_set() or waiting:
+                    continue
+            held = None if self.lost else self.info
             try:
                 info = find_stream(self.spec, _SEARCH_PERIOD_S)
             except InputError as err:
-                self._event("refused", str(err))
+                if str(err) != self._refusal:  # once per distinct refusal
+                    self._refusal = str(err)
+                    self._event("refused", str(err))
                 self._stop.wait(1.0)
                 continue
-            if info is None:
+            if info is None or (held is not None and info.uid == held.uid):
                 continue
             try:
                 inlet, offset = _open_inlet(info, 2.0)
             except Exception:  # noqa: BLE001 (gone again: keep looking)
                 continue
             with self._lock:
-                self._ready = (inlet, offset, initial)
-            return
+                self._ready = (inlet, offset)
 
     def close(self) -> None:
-        """Stop searching and close the inlet."""
+        """Stop watching and close the inlet."""
         self._stop.set()
-        if self._search is not None:
-            self._search.join(timeout=2.0)
+        self._wake.set()
+        if self._watch is not None:
+            self._watch.join(timeout=2.0)
         with self._lock:
             ready, self._ready = self._ready, None
         for inlet in (self._inlet, None if ready is None else ready[0]):
@@ -225,13 +244,16 @@ class PinnedInlet:
         if not self.lost:
             self.lost = True
             self._event("lost", detail)
-            old, self._inlet = self._inlet, None
-            if old is not None:
-                try:
-                    old.close_stream()
-                except Exception:  # noqa: BLE001
-                    pass
-            self._start_search()
+            self._drop_inlet()
+            self._wake.set()
+
+    def _drop_inlet(self) -> None:
+        old, self._inlet = self._inlet, None
+        if old is not None:
+            try:
+                old.close_stream()
+            except Exception:  # noqa: BLE001 (closing a lost stream may fail)
+                pass
 
     # ------------------------------------------------------------------ pulling
     def pull(self) -> tuple[np.ndarray | list, np.ndarray]:
@@ -247,10 +269,15 @@ class PinnedInlet:
         with self._lock:
             ready, self._ready = self._ready, None
         if ready is not None:
-            inlet, offset, initial = ready
+            if not self.lost:  # held a stream that a newer one with its source id replaces
+                self._event("lost", f"the source restarted (uid {self.info.uid} replaced)")
+                self._drop_inlet()
+            inlet, offset = ready
             self._use(inlet, offset)
             self.lost = False
-            self._event("connected" if initial else "recovered", f"uid {self.info.uid}")
+            self._event("recovered" if self._connected_once else "connected",
+                        f"uid {self.info.uid}")
+            self._connected_once = True
         if self._inlet is None:
             return self._empty()
         if time.monotonic() >= self._next_clock:

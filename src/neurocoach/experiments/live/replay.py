@@ -39,9 +39,10 @@ logger = logging.getLogger(__name__)
 REPLAY_SUFFIX = "-replay"
 _TAIL_S = 2.0  # stream time played after the last recorded sample (rest, no trial)
 _LEAD_S = 5.0  # the replay's first sample goes out this long after its streams appear
-#: Exclusions that depend on the machine's timing, not on the data: a replay takes them
-#: from the original.
-_TIMING_REASONS = ("late", "no release within", "no move marker within",
+_GRACE_S = 10.0  # wall time a replay may wait for its last decisions after the data ends
+#: Exclusions that depend on the machine's timing or on how the streams' chunks
+#: interleaved, not on the data: a replay takes them from the original.
+_TIMING_REASONS = ("late", "no release within", "no move marker within", "unknown marker",
                    "no outcome marker", "no throw sample")
 
 
@@ -229,7 +230,9 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
         original = [r for r, _ in store.live_trials(int(stored["run_id"]))]
     timing = {r["trial"]: r["reason"] for r in original if r["excluded"]
               and str(r.get("reason", "")).startswith(_TIMING_REASONS)}
+    complete = (run_dir / RESULTS_FILENAME).exists()
     result: dict[str, Any] = {}
+    session = None
     for n, part in enumerate(parts):
         with run_store.open_existing(run_dir) as store:
             saved = store.load_checkpoint(int(stored["run_id"]), f"live_part_{n + 1}")
@@ -245,19 +248,30 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
         feeder = threading.Thread(target=player.play, name="replay", daemon=True)
         feeder.start()
 
-        complete = (run_dir / RESULTS_FILENAME).exists()
 
         def stop_when_played(player=player, session=session, last=n == len(parts) - 1) -> None:
             player.done.wait()
             time.sleep(1.0)  # the last window's decision
             if not last or not complete:  # the original stopped here too
                 session.stop_event.set()
+                return
+            # the original completed: so must the replay, once its data is played; one
+            # that still waits has diverged (it stops, and its decisions say where)
+            if not session.finished.wait(_GRACE_S):
+                logger.warning("the recording is played and the replay still waits for a "
+                               "trial; stopping it (its decisions differ from the original's)")
+                session.stop_event.set()
         threading.Thread(target=stop_when_played, daemon=True).start()
-        result = session.run()
+        try:
+            result = session.run()
+        finally:
+            session.finished.set()
         feeder.join(timeout=5.0)
         player.close()
-    if "trials" in result:
-        mine = [(t["trial"], t["decision"]) for t in result["trials"]]
+    if session is not None:
+        # a replay of a complete session that had to be stopped has diverged: its
+        # records say up to where it agreed
+        mine = [(r.trial, r.decision) for r in session.records]
         theirs = [(t["trial"], t["decision"]) for t in original]
         result["same_decisions"] = mine == theirs
     result["replay_of"] = str(run_dir)

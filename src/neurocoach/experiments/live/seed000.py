@@ -144,10 +144,13 @@ class Seed000Live:
                 self.engine.fault("unknown marker", f"{text!r} at {stamp:.3f}",
                                   "the trial under way is excluded; resynchronising on the "
                                   "next fixation")
-                if self.open is not None:
-                    self._exclude_open(f"unknown marker {text!r}")
-                elif self.ready:
-                    self._exclude_head(f"unknown marker {text!r}")
+                reason = f"unknown marker {text!r}"
+                n = len(self.engine.records)
+                # an exclusion is committed at once: it takes the next trial index
+                if self.open is not None and self.engine.order_excluded(n, reason):
+                    self._exclude_open(reason)
+                elif self.ready and self.engine.order_excluded(n, reason):
+                    self._exclude_head(reason)
                 continue
             if head == "state":
                 self.box = self._parse_box(text)
@@ -159,6 +162,10 @@ class Seed000Live:
                                       "trial excluded")
                 self.open = {"fixation": float(stamp), "box": self.box}
                 self.cued_at = None
+                hit = self.engine.original_reason(len(self.engine.records),
+                                                  "unknown marker")
+                if hit is not None:  # a replay: the original's unknown marker hit this trial
+                    self._exclude_open(hit)
             elif head == "go" and self.open is not None:
                 self.open["go"] = float(stamp)
             elif head == "release" and self.open is not None:
@@ -174,7 +181,9 @@ class Seed000Live:
                                   f"{THROW_CHANNELS}", "sample ignored")
                 continue
             self.tracker.append((float(stamp), np.asarray(row, float)))
-            if self.open is not None:
+            # streams arrive in their own bursts: a throw stamped before the open trial's
+            # fixation is the previous trial's, late through its inlet
+            if self.open is not None and stamp >= self.open["fixation"]:
                 self._released(float(stamp))
 
     def _released(self, stamp: float) -> None:
@@ -239,22 +248,24 @@ class Seed000Live:
     def _maybe_cue(self, now: float) -> None:
         if self.done():
             return
-        if self.cued_at is not None and (now - self.cued_at < _RECUE_S
-                                         or self.engine.replaying):
-            return
+        # the re-cue waits on the lab's clock, not the data's: after a stall the data
+        # catches up in a burst, and its clock jumps by seconds
+        lab_now = self.engine.stream_now()
         if self.cued_at is not None:
+            if self.engine.replaying or lab_now - self.cued_at < _RECUE_S:
+                return
             self.engine.fault("no fixation", "the lab did not answer the fixation cue",
                               "cued again")
         if self.next_cue is not None and now < self.next_cue:
             return
         state = self._trial_state()
-        t = max(now, self.engine.stream_now()) + _LEAD_S  # in the lab's future
+        t = max(now, lab_now) + _LEAD_S  # in the lab's future
         if state != self.last_state_cue:
             self.engine.cue(f"state/{state}", t)
             self.last_state_cue = state
         self.engine.cue("fixation", t)
         self.engine.cue("go", t + self.protocol.fixation_s)
-        self.cued_at = now
+        self.cued_at = lab_now
 
     def _throw_sample(self, trial: dict[str, Any]) -> np.ndarray | None:
         """The tracker's sample of the trial's throw (the last within it), or None."""
@@ -366,7 +377,14 @@ class Seed000Live:
             self._fitted = {"erd": erd, "errp": errp, "metrics": metrics, "n": len(y),
                             "quantiser": ActionQuantiser.from_samples(actions, 2)}
 
-        self._fitting = threading.Thread(target=work, name="calibration-fit", daemon=True)
+        def guarded() -> None:
+            try:
+                work()
+            except Exception as err:  # noqa: BLE001 (reported by the loop, which goes on)
+                self._fitted = {"error": f"{type(err).__name__}: {err}"}
+
+        self._fitted = None
+        self._fitting = threading.Thread(target=guarded, name="calibration-fit", daemon=True)
         self._fitting.start()
         if wait:
             self._fitting.join()
@@ -376,9 +394,11 @@ class Seed000Live:
         if self._fitting.is_alive():
             return
         self._fitting, fitted = None, self._fitted
-        if fitted is None:
-            self.engine.fault("calibration", "fitting the detectors failed", "stopping")
-            raise RuntimeError("calibration fit failed")
+        if fitted is None or "error" in fitted:
+            self.engine.fault("calibration", "fitting the detectors failed "
+                              f"({'no result' if fitted is None else fitted['error']})",
+                              "calibrating on more trials")
+            return
         self.quantiser, self.calibration_metrics = fitted["quantiser"], fitted["metrics"]
         fs = self.engine.sfreq_hz
         for name, pipe, task in ((_ERD, fitted["erd"], "erd"), (_ERRP, fitted["errp"], "errp")):

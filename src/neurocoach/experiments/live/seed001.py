@@ -178,6 +178,9 @@ class Seed001Live:
         self.learner_done = False
         self.pending: dict[str, Any] | None = None  # the commanded move
         self.early: list[tuple[int, int, float]] = []  # onsets ahead of their command
+        # a command that timed out may still be on its way through the lab: the next one
+        # waits for its move (or for another timeout), or the lab stays a trial behind
+        self.overdue: tuple[int, float] | None = None  # (trial, data stamp to give up)
         self.onsets: list[tuple[float, int]] = []
         self.wanted: int | None = None  # the learner's request not yet decided
         self.n_online = 0
@@ -206,18 +209,35 @@ class Seed001Live:
             self._exclude_pending(f"the {role} stream was lost during the trial")
 
     def on_eeg(self, samples: np.ndarray, stamps: np.ndarray) -> None:
+        """Filter and re-reference a chunk, restarting the filters at each gap or bad sample.
+
+        The restart happens at the sample where the gap or the bad sample is, not at the
+        chunk's end: the output (and the settling that follows) is the same whatever
+        the chunk sizes the inlet delivered, which is what lets a replay decide alike.
+        """
         buf = self.filtered
-        prev = buf.last_stamp
+        first = buf.n_received  # running index of this chunk's first sample
         bad = ~np.isfinite(samples).all(axis=1)
-        gap = prev is not None and stamps[0] - prev > 1.5 * buf.interval_s
-        clean = np.where(bad[:, None], 0.0, samples)
-        y = self.filter.process(clean.T).T
-        y = y - y.mean(axis=1, keepdims=True)  # common average reference
-        y[bad] = np.nan
-        if gap or bad.any():  # the filter's state is not that of the signal any more
-            self.filter.reset()
-            settle = int(round(_SETTLE_S / buf.interval_s))
-            self.settle_until = buf.n_received + len(stamps) + settle
+        gap = np.zeros(len(stamps), bool)
+        if buf.last_stamp is not None:
+            gap[0] = stamps[0] - buf.last_stamp > 1.5 * buf.interval_s
+        gap[1:] = np.diff(stamps) > 1.5 * buf.interval_s
+        # segments: a restart at each gap and after each bad sample; a bad one alone
+        edges = np.flatnonzero(gap | bad | np.r_[False, bad[:-1]])
+        bounds = np.unique(np.r_[0, edges, len(stamps)])
+        settle = int(round(_SETTLE_S / buf.interval_s))
+        y = np.empty(samples.shape, np.float64)
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            if bad[a]:
+                y[a:b] = np.nan
+                self.filter.reset()  # the filter's state is not the signal's any more
+                self.settle_until = first + b + settle
+                continue
+            if gap[a]:
+                self.filter.reset()
+                self.settle_until = first + a + settle
+            y[a:b] = self.filter.process(samples[a:b].T).T
+        y = y - y.mean(axis=1, keepdims=True)  # common average reference (NaN stays NaN)
         buf.extend(y, stamps)
 
     def on_markers(self, texts: list[str], stamps: np.ndarray) -> None:
@@ -245,13 +265,21 @@ class Seed001Live:
                 self.engine.fault("unknown marker", f"{text!r} at {stamp:.3f}",
                                   "the pending trial is excluded; resynchronising on the "
                                   "next move")
-                self._exclude_pending(f"unknown marker {text!r}")
+                reason = f"unknown marker {text!r}"
+                if self.pending is not None and self.engine.order_excluded(
+                        self.pending["trial"], reason):
+                    self._exclude_pending(reason)
 
     def on_tracker(self, samples, stamps) -> None:  # pragma: no cover (no tracker)
         pass
 
     def _onset(self, basket: int, trial: int | None, stamp: float) -> None:
         pending = self.pending
+        if self.overdue is not None and trial == self.overdue[0]:
+            self.overdue = None
+            self.engine.fault("late move", f"move/{basket} (trial {trial}) after its "
+                              "trial timed out", "ignored; the next command goes out now")
+            return
         if pending is not None and "onset" not in pending and trial in (None, pending["trial"]):
             if basket != pending["basket"]:
                 self.engine.fault("wrong move", f"the robot reached basket {basket}; it was "
@@ -279,6 +307,9 @@ class Seed001Live:
             self._finish_fit()
             return
         if self.pending is None:
+            if self.overdue is not None and now < self.overdue[1]:
+                return  # the lab may still be showing the move that timed out
+            self.overdue = None
             self._command(now)
             return
         pending = self.pending
@@ -288,6 +319,7 @@ class Seed001Live:
             if why is not None:
                 self._exclude_pending(why if why != "timeout" else "no move marker within "
                                       f"{self.protocol.move_timeout_s:g} s of the command")
+                self.overdue = (pending["trial"], now + self.protocol.move_timeout_s)
             return
         buf = self.filtered
         start = buf.index_at(pending["onset"] + self.protocol.epoch_tmin_s)
@@ -318,14 +350,20 @@ class Seed001Live:
             return
         trial = len(self.engine.records)
         self.early = [e for e in self.early if e[1] >= trial]
+        hit = self.engine.original_reason(trial, ("unknown marker", "no move marker"))
+        if hit is not None:  # a replay: the original excluded this trial for its timing
+            self.pending = {"basket": basket, "commanded": now, "trial": trial,
+                            "phase": self.phase}
+            self._exclude_pending(hit)
+            return
         if self.early and self.early[0][1] == trial:
+            # the move this session would command, already shown (a replay's): taken as
+            # the answer to it, a wrong basket included
             seen, _, onset = self.early.pop(0)
-            if seen == basket:
-                self.pending = {"basket": basket, "commanded": onset, "trial": trial,
-                                "phase": self.phase, "onset": onset}
-                return
-            self.engine.fault("unexpected move", f"move/{seen}/{trial} before its command "
-                              f"(this session plans basket {basket})", "ignored")
+            self.pending = {"basket": basket, "commanded": onset, "trial": trial,
+                            "phase": self.phase}
+            self._onset(seen, trial, onset)
+            return
         if not self.engine.move_robot(basket, trial, self.phase):
             return
         self.pending = {"basket": basket, "commanded": now, "trial": trial,
@@ -400,7 +438,14 @@ class Seed001Live:
             decoder.fit(X, y)
             self._fitted = {"decoder": decoder, "confusion": confusion, "n": len(y)}
 
-        self._fitting = threading.Thread(target=work, name="calibration-fit", daemon=True)
+        def guarded() -> None:
+            try:
+                work()
+            except Exception as err:  # noqa: BLE001 (reported by the loop, which goes on)
+                self._fitted = {"error": f"{type(err).__name__}: {err}"}
+
+        self._fitted = None
+        self._fitting = threading.Thread(target=guarded, name="calibration-fit", daemon=True)
         self._fitting.start()
         if wait:
             self._fitting.join()
@@ -410,8 +455,11 @@ class Seed001Live:
         if self._fitting.is_alive():
             return
         self._fitting, fitted = None, self._fitted
-        if fitted is None:
-            raise RuntimeError("calibration fit failed")
+        if fitted is None or "error" in fitted:
+            self.engine.fault("calibration", "fitting the decoder failed "
+                              f"({'no result' if fitted is None else fitted['error']})",
+                              "calibrating on more trials")
+            return
         save_detector(self.engine.save_detector_path(_DECODER), fitted["decoder"],
                       channels=list(self.channels), sfreq_hz=self.engine.sfreq_hz,
                       task="errp5", classes=list(CLASS_NAMES))

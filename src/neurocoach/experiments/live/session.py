@@ -87,7 +87,8 @@ class LiveSession:
         before the first cue (a replay needs none).
     timing : dict of int to str, optional
         A replay's: the trials the original excluded for their timing (late, a marker
-        that did not come in time), with the reason. Deadlines and timeouts are then not
+        that did not come in time, an unknown marker: which trial it hits depends on
+        how the streams' chunks interleaved), with the reason. Deadlines and timeouts are then not
         measured but taken from the original (its machine's timing is not the
         replay's), so every other trial is decided as the original decided it.
     """
@@ -107,6 +108,8 @@ class LiveSession:
         self.timing = timing
         self.stop_event = threading.Event()
         self.pause_event = threading.Event()
+        #: Set when :meth:`run` has returned (complete, stopped or failed).
+        self.finished = threading.Event()
         if resume:
             path = run_store.check_existing(self.run_dir)
             if (self.run_dir / RESULTS_FILENAME).exists():
@@ -165,6 +168,26 @@ class LiveSession:
             return "timeout" if waited_s > limit_s else None
         reason = self.timing.get(trial)
         return reason if reason and not reason.startswith("late") else None
+
+    def order_excluded(self, trial: int, reason: str) -> bool:
+        """Whether a fault that arrived while ``trial`` was under way excludes it.
+
+        Some faults (an unknown marker) exclude whichever trial is under way when the
+        loop reads them, and that depends on how the streams' chunks interleaved. Live:
+        always. In a replay: when, and only when, the original excluded that trial for
+        the same reason (``reason``'s words before its first quote).
+        """
+        if self.timing is None:
+            return True
+        return str(self.timing.get(trial, "")).startswith(reason.split("'")[0])
+
+    def original_reason(self, trial: int, kind: str | tuple[str, ...]) -> str | None:
+        """A replay's: the original's reason for excluding ``trial``, if it starts with
+        ``kind`` (or one of them); None live, or when the original did not."""
+        if self.timing is None:
+            return None
+        reason = self.timing.get(trial)
+        return reason if reason and reason.startswith(kind) else None
 
     def stream_now(self) -> float | None:
         """The EEG stream's time now (its clock advanced from the last sample received)."""

@@ -158,7 +158,8 @@ class VirtualLab:
             inlet.connect_in_background()
             self._inputs[role] = inlet
         self._next = 0  # index of the next EEG sample to push
-        self._busy_until = 0  # the screen shows a movement until this sample
+        self._busy_until = 0  # the screen shows a movement (a throw) until this sample
+        self._throwing = False  # a throw is being simulated
         self._future = np.zeros((len(self.channels), 0))  # generated, not yet pushed
         self._events: list[tuple[int, str, Any]] = []  # (sample index, kind, value)
         self._rest_blocks: queue.Queue = queue.Queue(maxsize=8)
@@ -233,6 +234,11 @@ class VirtualLab:
             self._schedule(self._next, "marker", f"state/{state}/{float(b.distance_m[0]):.4f}/"
                            f"{float(b.tilt_rad[0]):.5f}/{float(b.pan_rad[0]):.5f}")
         elif head == "fixation" and self.box is not None:
+            if self._throwing or self._next < self._busy_until:
+                # a cue sent again while the expert still throws: one throw at a time
+                logger.info("fixation cue during a throw: ignored")
+                return
+            self._throwing = True
             self._requests.put(("throw", self._simulate_throw, self.box, self.served,
                                 self._index(stamp)))
             self.served += 1
@@ -256,6 +262,8 @@ class VirtualLab:
         self._schedule(release, "tracker", throw_vector(rec.action_vector, rec.throw))
         self._schedule(release, "marker", "release")
         self._schedule(release, "marker", f"outcome/{'hit' if rec.success else 'miss'}")
+        self._throwing = False
+        self._busy_until = release + int(round(0.8 * fs))  # the ErrP's wait after it
 
     # --------------------------------------------------------------- seed 001
     def _on_robot(self, text: str, stamp: float) -> None:

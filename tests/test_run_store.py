@@ -106,3 +106,54 @@ def test_a_store_is_created_with_its_run_in_one_step(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir() if not p.name.endswith(("-wal", "-shm"))) \
         == [run_store.STORE_FILENAME]
     assert run_store.check_existing(tmp_path).name == run_store.STORE_FILENAME
+
+
+def _store_with_pages(tmp_path, n_trials=400):
+    store = run_store.create(tmp_path, ("live", {}, 0))
+    run_id = int(store.run()["run_id"])
+    for i in range(n_trials):
+        store.add_live_trial(run_id, {"trial": i, "phase": "online", "note": "x" * 200})
+    store.close()
+    return tmp_path / run_store.STORE_FILENAME
+
+
+def test_a_store_damaged_mid_file_is_refused_before_a_write(tmp_path):
+    path = _store_with_pages(tmp_path)
+    data = bytearray(path.read_bytes())
+    page = 4096
+    assert len(data) > 20 * page
+    middle = (len(data) // page // 2) * page
+    data[middle:middle + 2 * page] = np.random.default_rng(0).integers(
+        0, 256, 2 * page, dtype=np.uint8).tobytes()  # two pages of noise, header intact
+    path.write_bytes(bytes(data))
+    before = digest(path)
+    with pytest.raises(InputError, match="damaged|not a readable") as err:
+        run_store.open_existing(tmp_path)
+    assert "left untouched" in str(err.value) and "\n" not in str(err.value)
+    assert digest(path) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == [run_store.STORE_FILENAME]
+
+
+def test_a_second_process_on_the_same_run_is_refused_at_once(tmp_path):
+    path = _store_with_pages(tmp_path, n_trials=3)
+    first = run_store.open_existing(tmp_path)
+    before = digest(path)
+    with pytest.raises(InputError, match="another neurocoach process is running this run"):
+        run_store.open_existing(tmp_path)
+    assert digest(path) == before
+    first.close()  # the lock goes with the store
+    run_store.open_existing(tmp_path).close()
+
+
+def test_a_store_that_fails_mid_run_ends_in_one_line(tmp_path, monkeypatch, capsys):
+    from neurocoach.cli import main
+    from neurocoach.experiments.seed000 import study
+
+    def failing_run(*args, **kwargs):
+        raise sqlite3.DatabaseError("database disk image is malformed")
+
+    monkeypatch.setattr(study, "run", failing_run)
+    code = main(["demo", "--size", "small", "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1
+    assert "could not be read or written" in err[0] and "malformed" in err[0]

@@ -7,6 +7,7 @@ internal failure.
 from __future__ import annotations
 
 import logging
+import sqlite3
 import sys
 from pathlib import Path
 from typing import Optional
@@ -105,6 +106,12 @@ def main(argv: list[str] | None = None) -> int:
         result = command.main(args=argv, prog_name="neurocoach", standalone_mode=False)
     except InputError as err:
         print(f"neurocoach: error: {err}", file=sys.stderr)
+        return 2
+    except sqlite3.DatabaseError as err:  # a store that failed mid-run (disk, damage)
+        print(f"neurocoach: error: a run store could not be read or written (sqlite: {err}); "
+              "what was committed before stays; free the disk or fix its permissions and "
+              "continue with --resume (a damaged store is refused: start anew with --out).",
+              file=sys.stderr)
         return 2
     except typer.Abort:
         print("neurocoach: aborted", file=sys.stderr)

@@ -33,6 +33,7 @@ exactly as it was.
 
 from __future__ import annotations
 
+import fcntl
 import io
 import json
 import logging
@@ -139,9 +140,11 @@ def _now() -> str:
 class RunStore:
     """A run's SQLite store. Create with :func:`create` or :func:`open_existing`."""
 
-    def __init__(self, connection: sqlite3.Connection, path: Path) -> None:
+    def __init__(self, connection: sqlite3.Connection, path: Path,
+                 lock_fd: int | None = None) -> None:
         self._db = connection
         self.path = path
+        self._lock_fd = lock_fd  # the run directory's lock, held while open
 
     # --------------------------------------------------------------- runs
     def add_run(self, kind: str, config: dict[str, Any], rng_seed: int) -> int:
@@ -312,6 +315,9 @@ class RunStore:
 
     def close(self) -> None:
         self._db.close()
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)  # releases the lock
+            self._lock_fd = None
 
     def __enter__(self) -> RunStore:
         return self
@@ -339,6 +345,33 @@ def _trial_from_row(row: tuple[Any, ...]) -> Trial:
         errp_probability=row[7], errp_detected=_nullable_bool(row[8]), reward=row[9],
         params=json.loads(row[10]),
     )
+
+
+def _lock(run_dir: Path) -> int:
+    """Take the run directory's lock (an ``flock`` on the directory itself), or refuse.
+
+    One process at a time writes a run: a second one resuming the same directory is
+    refused at once, not minutes later on a duplicate trial. The lock creates no file
+    and dies with its process (a killed run leaves no stale lock).
+    """
+    fd = os.open(run_dir, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise InputError(f"{run_dir}: another neurocoach process is running this run "
+                         "(it holds the directory's lock); wait for it to end, or give "
+                         "another directory.") from None
+    return fd
+
+
+def _open_locked(path: Path) -> RunStore:
+    fd = _lock(path.parent)
+    try:
+        return RunStore(_connect(path), path, fd)
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def _connect(path: Path) -> sqlite3.Connection:
@@ -386,7 +419,7 @@ def create(run_dir: Path, run: tuple[str, dict[str, Any], int] | None = None) ->
     finally:
         db.close()
         tmp.unlink(missing_ok=True)
-    return RunStore(_connect(path), path)
+    return _open_locked(path)
 
 
 def check_existing(run_dir: Path) -> Path:
@@ -410,6 +443,12 @@ def check_existing(run_dir: Path) -> Path:
     try:
         db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
         try:
+            # before anything else reads it: a damaged page fails here, not mid-run
+            problems = [r[0] for r in db.execute("PRAGMA quick_check").fetchall()]
+            if problems != ["ok"]:
+                raise InputError(
+                    f"{path} is damaged (sqlite quick_check: {problems[0]}); it was left "
+                    "untouched: restore it from a copy, or start a new run with --out.")
             rows = dict(db.execute("SELECT key, value FROM meta").fetchall())
             db.execute("SELECT COUNT(*) FROM trials").fetchone()
         finally:
@@ -438,4 +477,4 @@ def check_existing(run_dir: Path) -> Path:
 def open_existing(run_dir: Path) -> RunStore:
     """Open the store of ``run_dir`` for resuming, after :func:`check_existing`."""
     path = check_existing(run_dir)
-    return RunStore(_connect(path), path)
+    return _open_locked(path)

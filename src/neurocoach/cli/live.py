@@ -184,9 +184,20 @@ def replay(
         raise InputError(f"{run_dir}: no such run directory; give a live session's.")
     target = rd.new_run_dir(out, "live-replay")
     result = replay_session(run_dir, target, factor)
-    _print_results(result, target)
+    if result.get("stopped"):
+        console.print(f"the replay stopped at trial {result['trials']}: the recording ended "
+                      "before the session did")
+    else:
+        _print_results(result, target)
+    skipped = result.get("not_replayed") or []
+    if skipped:
+        console.print(f"trials {skipped[0]}-{skipped[-1]} were committed but not recorded (a "
+                      "crash cut the recording): taken from the original's store, not "
+                      "replayed")
     same = result.get("same_decisions")
     if same is not None:
         console.print("every trial's decision equals the original's" if same else
                       "[bold red]decisions differ from the original's[/bold red] (see "
-                      "live.json)")
+                      f"{target / 'replay.json'})")
+        if not same:
+            raise typer.Exit(1)

@@ -33,8 +33,8 @@ __all__ = ["PinnedInlet", "StreamEvent", "find_stream"]
 logger = logging.getLogger(__name__)
 
 _CLOCK_PERIOD_S = 0.5
-_SEARCH_PERIOD_S = 0.1
-_WATCH_PERIOD_S = 0.5  # how often a connected stream's source id is looked up again
+_SEARCH_PERIOD_S = 0.2
+_WATCH_PERIOD_S = 0.25  # how often a connected stream's source id is looked up again
 _FIRST_OFFSET_TIMEOUT_S = 3.0
 _MAX_CHUNK = 4096
 

@@ -29,14 +29,18 @@ from neurocoach.bci.live.config import LabConfig
 from neurocoach.bci.live.recording import load_recording
 from neurocoach.experiments.live.common import StreamClock, timing_description
 from neurocoach.experiments.live.session import RESULTS_FILENAME, LiveSession
+from neurocoach.store import run_dir as rd
 from neurocoach.store import run_store
 
-__all__ = ["REPLAY_SUFFIX", "RecordingPlayer", "replay_session"]
+__all__ = ["REPLAY_FILENAME", "REPLAY_SUFFIX", "RecordingPlayer", "replay_session"]
 
 logger = logging.getLogger(__name__)
 
 #: Appended to the source ids and output names of a replay.
 REPLAY_SUFFIX = "-replay"
+#: The replay's verdict, beside its ``live.json``: ``replay_of``, ``same_decisions``,
+#: ``n_trials``, ``n_original``, ``differing_trials``, ``not_replayed``.
+REPLAY_FILENAME = "replay.json"
 _TAIL_S = 2.0  # stream time played after the last recorded sample (rest, no trial)
 _LEAD_S = 5.0  # the replay's first sample goes out this long after its streams appear
 _GRACE_S = 10.0  # wall time a replay may wait for its last decisions after the data ends
@@ -231,12 +235,18 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
     timing = {r["trial"]: r["reason"] for r in original if r["excluded"]
               and str(r.get("reason", "")).startswith(_TIMING_REASONS)}
     complete = (run_dir / RESULTS_FILENAME).exists()
+    unrecorded: list[int] = []
     result: dict[str, Any] = {}
     session = None
+    with run_store.open_existing(run_dir) as store:
+        # each part's first EEG stamp, and the trial it began at
+        saved = [store.load_checkpoint(int(stored["run_id"]), f"live_part_{n + 1}")
+                 for n in range(len(parts))]
     for n, part in enumerate(parts):
-        with run_store.open_existing(run_dir) as store:
-            saved = store.load_checkpoint(int(stored["run_id"]), f"live_part_{n + 1}")
-        first = None if saved is None else float(saved[1]["first_eeg_stamp"])
+        first = None if saved[n] is None else float(saved[n][1]["first_eeg_stamp"])
+        # a part that a stop or a crash ended: the next part began at this trial
+        stop_after = None if n + 1 >= len(parts) or saved[n + 1] is None else \
+            int(saved[n + 1][0])
         player = RecordingPlayer(part, config, speed, first_stamp=first)
         player.open()
         # the first part starts the replay's session, each later one resumes it (its
@@ -244,10 +254,10 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
         session = LiveSession(out, None if n else player.replay_config(),
                               int(stored["rng_seed"]), resume=n > 0,
                               output_suffix=REPLAY_SUFFIX, record=False,
-                              wait_for_listener=False, timing=timing, **kwargs)
+                              wait_for_listener=False, timing=timing,
+                              stop_after=stop_after, **kwargs)
         feeder = threading.Thread(target=player.play, name="replay", daemon=True)
         feeder.start()
-
 
         def stop_when_played(player=player, session=session, last=n == len(parts) - 1) -> None:
             player.done.wait()
@@ -268,6 +278,12 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
             session.finished.set()
         feeder.join(timeout=5.0)
         player.close()
+        if stop_after is not None and len(session.records) < stop_after:
+            unrecorded += _copy_unrecorded(run_dir, out, len(session.records), stop_after)
+    if unrecorded:
+        logger.warning("trials %s were committed but not recorded (a crash cut the "
+                       "recording): taken from the original's store, not replayed",
+                       _ranges(unrecorded))
     if session is not None:
         # a replay of a complete session that had to be stopped has diverged: its
         # records say up to where it agreed
@@ -275,4 +291,32 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
         theirs = [(t["trial"], t["decision"]) for t in original]
         result["same_decisions"] = mine == theirs
     result["replay_of"] = str(run_dir)
+    result["not_replayed"] = unrecorded
+    if session is not None:
+        differ = [t for (t, d), (_, o) in zip(mine, theirs) if d != o]
+        rd.write_json_exclusive(out / REPLAY_FILENAME, {
+            "replay_of": str(run_dir), "same_decisions": result["same_decisions"],
+            "n_trials": len(mine), "n_original": len(theirs), "differing_trials": differ,
+            "not_replayed": unrecorded})
     return result
+
+
+def _copy_unrecorded(run_dir: Path, out: Path, first: int, stop: int) -> list[int]:
+    """Copy the original's trials ``first..stop-1`` (committed, never recorded) to ``out``.
+
+    A process killed mid-session commits each trial at once, while the recorder writes
+    in chunks: the last trials before the crash can be in the store and not in the XDF.
+    The next part resumed after them, so the replay takes them (their windows included:
+    the learner is rebuilt from them) and says so in ``not_replayed``.
+    """
+    with run_store.open_existing(run_dir) as original:
+        rows = original.live_trials(int(original.run()["run_id"]))[first:stop]
+    with run_store.open_existing(out) as store:
+        run_id = int(store.run()["run_id"])
+        for record, windows in rows:
+            store.add_live_trial(run_id, record, windows)
+    return [int(r["trial"]) for r, _ in rows]
+
+
+def _ranges(trials: list[int]) -> str:
+    return f"{trials[0]}-{trials[-1]}" if len(trials) > 1 else str(trials[0])

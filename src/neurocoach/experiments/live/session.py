@@ -88,16 +88,20 @@ class LiveSession:
     timing : dict of int to str, optional
         A replay's: the trials the original excluded for their timing (late, a marker
         that did not come in time, an unknown marker: which trial it hits depends on
-        how the streams' chunks interleaved), with the reason. Deadlines and timeouts are then not
-        measured but taken from the original (its machine's timing is not the
-        replay's), so every other trial is decided as the original decided it.
+        how the streams' chunks interleaved), with the reason. Deadlines and timeouts
+        are then not measured but taken from the original (its machine's timing is not
+        the replay's), so every other trial is decided as the original decided it.
+    stop_after : int, optional
+        Stop (as an operator would) once the store holds this many trials: a replay of
+        a session that was stopped or crashed stops where its next part resumed.
     """
 
     def __init__(self, run_dir: Path, config: LabConfig | None, rng_seed: int = 0, *,
                  resume: bool = False, output_suffix: str = "", record: bool = True,
                  robot_factory: Callable[[], Any] | None = None,
                  on_status: Callable[[dict[str, Any]], None] | None = None,
-                 wait_for_listener: bool = True, timing: dict[int, str] | None = None) -> None:
+                 wait_for_listener: bool = True, timing: dict[int, str] | None = None,
+                 stop_after: int | None = None) -> None:
         self.run_dir = Path(run_dir)
         self.resume = resume
         self.output_suffix = output_suffix
@@ -106,6 +110,7 @@ class LiveSession:
         self.on_status = on_status
         self.wait_for_listener = wait_for_listener
         self.timing = timing
+        self.stop_after = stop_after
         self.stop_event = threading.Event()
         self.pause_event = threading.Event()
         #: Set when :meth:`run` has returned (complete, stopped or failed).
@@ -403,6 +408,9 @@ class LiveSession:
         last_eeg_wall = time.monotonic()
         stalled = False
         while not self.paradigm.done() and not self.stop_event.is_set():
+            if self.stop_after is not None and len(self.records) >= self.stop_after:
+                self.stop_event.set()
+                break
             if self.robot is not None:
                 self.robot.beat()
             busy = False

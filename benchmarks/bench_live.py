@@ -1,0 +1,129 @@
+"""Decision latency of the live loop (issue 21), beside the floor it stands on.
+
+    .venv/bin/python benchmarks/bench_live.py [--trials 5000] [--speed 50] [--paradigms seed000 seed001]
+
+1. LSL transport alone: an outlet and an inlet on loopback in this process, 32
+   channels at 256 Hz in 8-sample chunks; latency from the LSL time stamp of a chunk's
+   last sample to the moment ``pull_chunk`` returns it (p50 / p99 / max).
+2. The ErrP decision alone: our fitted seed-001 decoder (shrinkage LDA over bin means)
+   on one 32-channel epoch, and seed 000's ErrP detector on one 7-channel window.
+3. The whole loop: ``neurocoach live virtual-lab`` in another process at ``--speed``
+   times real time, a :class:`~neurocoach.experiments.live.session.LiveSession` here;
+   per paradigm, the decision latency (the window's last sample's time stamp to the
+   push of the decision, in real seconds) over the online trials, and the share of
+   deadlines met. The ratio to the transport's p50 says how close the loop is to its
+   floor. Seed 001's learner ends when it commits to a basket, so its session has as
+   many online trials as the learner needs, at most ``--trials``.
+
+Latencies are measured on the local LSL clock; the machine's load moves them (run
+nothing else meanwhile). Nothing here is a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _percentiles(values_ms: list[float]) -> str:
+    v = np.asarray(values_ms, float)
+    if v.size == 0:
+        return "no samples"
+    return (f"p50 {np.percentile(v, 50):.2f} ms, p99 {np.percentile(v, 99):.2f} ms, "
+            f"max {v.max():.2f} ms (n={v.size})")
+
+
+def transport(n_chunks: int = 4000) -> float:
+    """Push to pull on loopback; returns the p50 in ms."""
+    from mne_lsl.lsl import StreamInfo, StreamInlet, StreamOutlet, local_clock, resolve_streams
+
+    name = f"bench-transport-{time.time_ns()}"
+    outlet = StreamOutlet(StreamInfo(name, "EEG", 32, 256.0, "float32", name))
+    info = [s for s in resolve_streams(timeout=5.0) if s.source_id == name][0]
+    inlet = StreamInlet(info, processing_flags=("clocksync",))
+    inlet.open_stream(timeout=5.0)
+    inlet.time_correction(timeout=5.0)
+    chunk = np.zeros((8, 32), np.float32)
+    latencies = []
+    for _ in range(n_chunks):
+        stamp = local_clock()
+        outlet.push_chunk(chunk, timestamp=stamp)
+        while True:
+            data, stamps = inlet.pull_chunk(timeout=0.0)
+            if len(stamps):
+                latencies.append(1e3 * (local_clock() - float(stamps[-1])))
+                break
+        time.sleep(0.0005)
+    inlet.close_stream()
+    del outlet
+    print(f"LSL transport alone (32 ch, 256 Hz, 8-sample chunks): {_percentiles(latencies)}")
+    return float(np.percentile(latencies, 50))
+
+
+def decision_alone(n_calls: int = 2000) -> None:
+    from neurocoach.eeg import detectors as det
+    from neurocoach.eeg.simulate import simulate_trials
+
+    rng = np.random.default_rng(0)
+    errp = rng.random(300) < 0.58
+    trials = simulate_trials(np.ones(300, bool), errp, rng)
+    X, y = det.errp_epochs(trials, errp)
+    pipe = det.make_errp_detector_ours().fit(X, y)
+    times = []
+    for k in range(n_calls):
+        t = time.perf_counter()
+        pipe.predict(X[k % X.shape[0]][None])
+        times.append(1e3 * (time.perf_counter() - t))
+    print(f"ErrP decision alone (seed 000's window, our detector): {_percentiles(times)}")
+
+
+def whole_loop(paradigm: str, trials: int, speed: float, floor_ms: float) -> None:
+    from neurocoach.bci.live.config import LabConfig
+    from neurocoach.experiments.live.session import LiveSession
+
+    lab = subprocess.Popen([sys.executable, "-m", "neurocoach", "live", "virtual-lab",
+                            "--paradigm", paradigm, "--trials", str(trials), "--speed",
+                            str(speed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            run_dir = Path(tmp) / "run"
+            run_dir.mkdir()
+            config = LabConfig(paradigm, online_trials=trials, stream_timeout_s=30.0)
+            start = time.perf_counter()
+            result = LiveSession(run_dir, config, 0, record=False).run()
+            wall = time.perf_counter() - start
+            (Path(tmp) / "live.json").write_text(json.dumps(result))
+    finally:
+        lab.wait(timeout=30) if lab.poll() is None else None
+        if lab.poll() is None:
+            lab.kill()
+    online = [t for t in result["trials"] if t["phase"] == "online" and not t["excluded"]]
+    lat = [t["latency_ms"] for t in online if t["latency_ms"] is not None]
+    met = np.mean([bool(t["deadline_met"]) for t in online]) if online else float("nan")
+    p50 = np.percentile(lat, 50) if lat else float("nan")
+    print(f"{paradigm} loop at x{speed:g}, {len(online)} decided online trials in {wall:.0f} s: "
+          f"{_percentiles(lat)}; deadlines met {met:.3f}; p50 / transport p50 = "
+          f"{p50 / floor_ms:.1f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--trials", type=int, default=5000)
+    parser.add_argument("--speed", type=float, default=50.0)
+    parser.add_argument("--paradigms", nargs="+", default=["seed000", "seed001"])
+    args = parser.parse_args()
+    floor = transport()
+    decision_alone()
+    for paradigm in args.paradigms:
+        whole_loop(paradigm, args.trials, args.speed, floor)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,6 +1,7 @@
 """Decision latency of the live loop (issue 21), beside the floor it stands on.
 
-    .venv/bin/python benchmarks/bench_live.py [--trials 5000] [--speed 50] [--paradigms seed000 seed001]
+    .venv/bin/python benchmarks/bench_live.py [--trials 5000] [--speed 50]
+        [--paradigms seed000 seed001]
 
 1. LSL transport alone: an outlet and an inlet on loopback in this process, 32
    channels at 256 Hz in 8-sample chunks; latency from the LSL time stamp of a chunk's
@@ -15,6 +16,10 @@
    floor. Seed 001's learner ends when it commits to a basket, so its session has as
    many online trials as the learner needs, at most ``--trials``.
 
+The loop's own part (``processing_ms``: from the moment the window's last sample was
+pulled to the push) is printed beside it: above real time the lab pushes its samples in
+larger chunks, and the wait for a chunk is the lab's, not the loop's. The figure of a
+real-time run: ``--speed 1 --trials 170 --paradigms seed000`` (about 10 minutes).
 Latencies are measured on the local LSL clock; the machine's load moves them (run
 nothing else meanwhile). Nothing here is a test.
 """
@@ -101,16 +106,22 @@ def whole_loop(paradigm: str, trials: int, speed: float, floor_ms: float) -> Non
             wall = time.perf_counter() - start
             (Path(tmp) / "live.json").write_text(json.dumps(result))
     finally:
-        lab.wait(timeout=30) if lab.poll() is None else None
-        if lab.poll() is None:
+        try:
+            lab.wait(timeout=30)  # it ends on the session's "complete"
+        except subprocess.TimeoutExpired:  # a lab that fell behind
             lab.kill()
+            lab.wait()
     online = [t for t in result["trials"] if t["phase"] == "online" and not t["excluded"]]
     lat = [t["latency_ms"] for t in online if t["latency_ms"] is not None]
+    own = [t["processing_ms"] for t in online if t.get("processing_ms") is not None]
+    excluded = sum(t["excluded"] for t in result["trials"] if t["phase"] == "online")
     met = np.mean([bool(t["deadline_met"]) for t in online]) if online else float("nan")
     p50 = np.percentile(lat, 50) if lat else float("nan")
-    print(f"{paradigm} loop at x{speed:g}, {len(online)} decided online trials in {wall:.0f} s: "
-          f"{_percentiles(lat)}; deadlines met {met:.3f}; p50 / transport p50 = "
-          f"{p50 / floor_ms:.1f}")
+    print(f"{paradigm} loop at x{speed:g}, {len(online)} decided online trials "
+          f"({excluded} excluded) in {wall:.0f} s: {_percentiles(lat)}; deadlines met "
+          f"{met:.3f}; p50 / transport p50 = {p50 / floor_ms:.1f}")
+    print(f"  of which the loop's own part (the window's last sample pulled to the "
+          f"decision pushed): {_percentiles(own)}")
 
 
 def main() -> None:

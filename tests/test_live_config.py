@@ -98,7 +98,7 @@ def test_the_cli_refuses_a_bad_config_before_it_creates_anything(tmp_path, capsy
     (["live", "run", "--paradigm", "seed003"], ["--paradigm", "seed003"]),
     (["live", "run", "--paradigm", "seed000", "--trials", "0"], ["--trials", "0"]),
     (["live", "virtual-lab", "--paradigm", "seed000", "--speed", "fast"], ["--speed", "fast"]),
-    (["live", "replay", "/no/such/run"], ["/no/such/run", "no such run directory"]),
+    (["live", "replay", "/no/such/run"], ["/no/such/run", "no such directory"]),
 ])
 def test_the_cli_refuses_bad_options_in_one_line(args, words, capsys):
     assert main(args) == 2

@@ -180,8 +180,9 @@ def replay(
     from neurocoach.store import run_dir as rd
 
     factor = _speed(speed)
-    if not Path(run_dir).is_dir():
-        raise InputError(f"{run_dir}: no such run directory; give a live session's.")
+    from neurocoach.experiments.live.replay import check_replayable
+
+    check_replayable(run_dir)  # before --out is made
     target = rd.new_run_dir(out, "live-replay")
     result = replay_session(run_dir, target, factor)
     if result.get("stopped"):

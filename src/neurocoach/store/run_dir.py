@@ -35,12 +35,34 @@ def new_run_dir(out: Path | None, prefix: str, *, resumable: bool = False) -> Pa
             n += 1
             out = Path("runs") / f"{prefix}-{stamp}-{n}"
     out = Path(out)
+    too_long = [p.name for p in (out, *out.parents) if len(os.fsencode(p.name)) > 255]
+    if too_long:  # before any stat of it, which would fail
+        raise InputError(f"--out: the name {too_long[0][:40]!r}... is "
+                         f"{len(os.fsencode(too_long[0]))} bytes; a file name holds at most "
+                         "255: choose a shorter one.")
+    if out.is_symlink():  # followed, a run would land where the link points
+        target = "nothing" if not out.exists() else str(out.resolve())
+        raise InputError(f"--out {out} is a symbolic link (to {target}); give the directory "
+                         "itself, a new or empty one.")
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is a file; give a new or empty directory.")
     if out.is_dir() and any(out.iterdir()):
         hint = ", or continue a stopped run with --resume" if resumable else ""
         raise InputError(f"--out {out} already holds files; choose a new directory{hint}.")
-    out.mkdir(parents=True, exist_ok=True)
+    ancestor = next(p for p in (out, *out.parents) if p.exists() or p == Path(p.anchor)
+                    or p == Path("."))
+    if ancestor.exists() and not ancestor.is_dir():
+        raise InputError(f"--out {out}: {ancestor} is a file, not a directory; choose a "
+                         "directory under a directory.")
+    if ancestor.is_dir() and not os.access(ancestor, os.W_OK | os.X_OK):
+        raise InputError(f"--out {out}: {ancestor} is not writable by this user; choose a "
+                         "directory you can write (or give --out where the default runs/ "
+                         "cannot go).")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:  # a read-only file system, a full disk, a race
+        raise InputError(f"--out {out} cannot be created ({err.strerror or err}); choose "
+                         "another directory.") from None
     return out
 
 

@@ -422,7 +422,7 @@ def create(run_dir: Path, run: tuple[str, dict[str, Any], int] | None = None) ->
     return _open_locked(path)
 
 
-def check_existing(run_dir: Path) -> Path:
+def check_existing(run_dir: Path, option: str = "--resume") -> Path:
     """Check, without writing, that ``run_dir`` holds a store this version can use.
 
     Returns the store's path. Raises :class:`InputError` for a directory that is not a
@@ -432,11 +432,11 @@ def check_existing(run_dir: Path) -> Path:
     run_dir = Path(run_dir)
     path = run_dir / STORE_FILENAME
     if not run_dir.is_dir():
-        raise InputError(f"--resume {run_dir}: no such directory; give a run directory.")
+        raise InputError(f"{option} {run_dir}: no such directory; give a run directory.")
     if not path.is_file():
         raise InputError(
-            f"--resume {run_dir}: not a run directory (no {STORE_FILENAME}); "
-            "give a directory written by 'neurocoach demo --out'."
+            f"{option} {run_dir}: not a run directory (no {STORE_FILENAME}); "
+            "give a directory that a neurocoach command's --out wrote."
         )
     sidecars = [path.with_name(path.name + suffix) for suffix in ("-wal", "-shm")]
     existed = [p.exists() for p in sidecars]

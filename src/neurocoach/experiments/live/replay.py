@@ -32,7 +32,8 @@ from neurocoach.experiments.live.session import RESULTS_FILENAME, LiveSession
 from neurocoach.store import run_dir as rd
 from neurocoach.store import run_store
 
-__all__ = ["REPLAY_FILENAME", "REPLAY_SUFFIX", "RecordingPlayer", "replay_session"]
+__all__ = ["REPLAY_FILENAME", "REPLAY_SUFFIX", "RecordingPlayer", "check_replayable",
+           "replay_session"]
 
 logger = logging.getLogger(__name__)
 
@@ -212,6 +213,23 @@ def _parts(run_dir: Path) -> list[Path]:
     return parts
 
 
+def check_replayable(run_dir: Path) -> tuple[dict[str, Any], LabConfig, list[Path]]:
+    """Refuse, before anything is written, a directory that holds no live session's
+    recording; returns its stored run, its config and its recording parts."""
+    path = run_store.check_existing(run_dir, option="live replay")
+    with run_store.open_existing(run_dir) as store:
+        stored = store.run()
+    if stored["kind"] != "live":
+        raise InputError(f"{run_dir}: a {stored['kind']!r} run, not a live session; give "
+                         "the directory of a 'neurocoach live run'.")
+    config = LabConfig.from_dict(stored["config"], where=str(path))
+    parts = _parts(run_dir)
+    if not parts:
+        raise InputError(f"{run_dir}: no recording (recording.xdf) to replay; the session "
+                         "ran with recording off.")
+    return stored, config, parts
+
+
 def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) -> dict[str, Any]:
     """Replay the session of ``run_dir`` into the new run directory ``out``.
 
@@ -220,16 +238,7 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
     original has its ``live.json``).
     """
     run_dir = Path(run_dir)
-    path = run_store.check_existing(run_dir)
-    with run_store.open_existing(run_dir) as store:
-        stored = store.run()
-    if stored["kind"] != "live":
-        raise InputError(f"{run_dir}: a {stored['kind']!r} run, not a live session.")
-    config = LabConfig.from_dict(stored["config"], where=str(path))
-    parts = _parts(run_dir)
-    if not parts:
-        raise InputError(f"{run_dir}: no recording (recording.xdf) to replay; the session "
-                         "ran with recording off.")
+    stored, config, parts = check_replayable(run_dir)
     with run_store.open_existing(run_dir) as store:
         original = [r for r, _ in store.live_trials(int(stored["run_id"]))]
     timing = {r["trial"]: r["reason"] for r in original if r["excluded"]

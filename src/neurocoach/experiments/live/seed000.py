@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections import deque
 from typing import Any
 
@@ -57,6 +58,9 @@ logger = logging.getLogger(__name__)
 
 _LEAD_S = 0.1  # cues are stamped this far ahead of the stream's now
 _RECUE_S = 5.0  # a cue the lab never answers is sent again after this
+# ...and never sooner in wall time: a lab played faster than real time does not compute
+# faster (its throw takes as long to simulate at x50)
+_RECUE_MIN_WALL_S = 1.0
 _OUTCOME_WAIT_S = 2.0  # calibration waits this long after the window for the truth
 _THROW_WAIT_S = 0.25  # and a trial this long for a tracker sample that has not come
 _ERD, _ERRP = "erd_detector", "errp_detector"
@@ -110,6 +114,7 @@ class Seed000Live:
         self.box: dict[str, float] | None = None
         self.next_cue: float | None = None  # stream time the next fixation cue is due
         self.cued_at: float | None = None
+        self._cued_wall = 0.0  # time.monotonic() of that cue
         self.last_state_cue: int | None = None
         self.tracker: list[tuple[float, np.ndarray]] = []
         self.outcomes: list[tuple[float, str]] = []
@@ -252,7 +257,8 @@ class Seed000Live:
         # catches up in a burst, and its clock jumps by seconds
         lab_now = self.engine.stream_now()
         if self.cued_at is not None:
-            if self.engine.replaying or lab_now - self.cued_at < _RECUE_S:
+            if (self.engine.replaying or lab_now - self.cued_at < _RECUE_S
+                    or time.monotonic() - self._cued_wall < _RECUE_MIN_WALL_S):
                 return
             self.engine.fault("no fixation", "the lab did not answer the fixation cue",
                               "cued again")
@@ -266,6 +272,7 @@ class Seed000Live:
         self.engine.cue("fixation", t)
         self.engine.cue("go", t + self.protocol.fixation_s)
         self.cued_at = lab_now
+        self._cued_wall = time.monotonic()
 
     def _throw_sample(self, trial: dict[str, Any]) -> np.ndarray | None:
         """The tracker's sample of the trial's throw (the last within it), or None."""

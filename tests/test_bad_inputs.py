@@ -1,0 +1,117 @@
+"""Bad inputs through the command line, as a review would try them (issue 26).
+
+Each row runs one command in a subprocess and must end with exit status 2, one line on
+stderr naming the problem, no traceback, and the working tree exactly as it was (no
+``--out`` directory left behind, no file changed).
+"""
+
+import hashlib
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from neurocoach.store import run_store
+
+
+def _tree(root):
+    """Every path under ``root`` with what it is: a file's digest, a link's target."""
+    out = {}
+    for path in sorted(root.rglob("*")):
+        key = str(path.relative_to(root))
+        if path.is_symlink():
+            out[key] = "link->" + os.readlink(path)
+        elif path.is_file():
+            out[key] = hashlib.sha256(path.read_bytes()).hexdigest()
+        else:
+            out[key] = "dir"
+    return out
+
+
+def _damaged_store(root):
+    run = root / "damaged"
+    run.mkdir()
+    store = run_store.create(run, ("seed000", {}, 0))
+    run_id = int(store.run()["run_id"])
+    for i in range(300):
+        store.add_live_trial(run_id, {"trial": i, "phase": "online", "pad": "x" * 200})
+    store.close()
+    path = run / run_store.STORE_FILENAME
+    data = bytearray(path.read_bytes())
+    middle = (len(data) // 4096 // 2) * 4096
+    data[middle:middle + 8192] = np.random.default_rng(1).integers(
+        0, 256, 8192, dtype=np.uint8).tobytes()
+    path.write_bytes(bytes(data))
+
+
+def _setup(root):
+    (root / "empty").mkdir()
+    os.symlink(root / "nowhere", root / "dangling")
+    os.symlink(root / "empty", root / "to-empty")
+    (root / "afile").write_text("x")
+    (root / "bad-key.yaml").write_text("paradigm: seed001\nstreemz: {}\n")
+    (root / "not-yaml.yaml").write_text("paradigm: [seed001\n")
+    (root / "bad-value.yaml").write_text("paradigm: seed001\nonline_trials: -4\n")
+    _damaged_store(root)
+
+
+CASES = [
+    # (id, args, words in the one line)
+    ("out-dangling-link", ["demo", "--out", "dangling"], ["symbolic link", "nothing"]),
+    ("out-link-to-empty-dir", ["demo", "--out", "to-empty"], ["symbolic link"]),
+    ("out-under-a-file", ["demo", "--out", "afile/run"], ["afile", "is a file"]),
+    ("out-name-too-long", ["demo", "--out", "r" * 300], ["255"]),
+    ("out-is-a-file", ["demo", "--out", "afile"], ["is a file"]),
+    ("resume-damaged-store", ["demo", "--resume", "damaged"], ["left untouched"]),
+    ("live-config-unknown-key", ["live", "run", "--paradigm", "seed001", "--config",
+                                 "bad-key.yaml", "--out", "new"], ["streemz"]),
+    ("live-config-not-yaml", ["live", "run", "--paradigm", "seed001", "--config",
+                              "not-yaml.yaml", "--out", "new"], ["not-yaml.yaml"]),
+    ("live-config-bad-value", ["live", "run", "--paradigm", "seed001", "--config",
+                               "bad-value.yaml", "--out", "new"], ["online_trials", "-4"]),
+    ("live-resume-not-live", ["live", "run", "--paradigm", "seed001", "--resume", "damaged"],
+     ["left untouched"]),
+    ("live-replay-no-run", ["live", "replay", "empty", "--out", "new"], ["empty"]),
+    ("live-speed-zero", ["live", "virtual-lab", "--paradigm", "seed001", "--speed", "0"],
+     ["--speed"]),
+    ("decode-data-missing", ["decode", "benchmark", "--paradigm", "seed001", "--data", "missing",
+                             "--out", "new"],
+     ["--data", "missing"]),
+]
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    root = tmp_path_factory.mktemp("bad")
+    _setup(root)
+    return root
+
+
+@pytest.mark.parametrize("args, words", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_a_bad_input_is_one_line_exit_2_and_changes_nothing(workdir, args, words):
+    before = _tree(workdir)
+    result = subprocess.run([sys.executable, "-m", "neurocoach", *args], cwd=workdir,
+                            capture_output=True, text=True, timeout=120)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2, (result.returncode, result.stderr[-2000:])
+    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr[-2000:]
+    for word in words:
+        assert word in lines[0], lines[0]
+    assert _tree(workdir) == before
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes anywhere: no unwritable parent")
+def test_an_unwritable_parent_is_one_line(tmp_path):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o555)
+    try:
+        result = subprocess.run([sys.executable, "-m", "neurocoach", "demo", "--out",
+                                 str(locked / "run")], capture_output=True, text=True,
+                                timeout=120)
+        assert result.returncode == 2 and "not writable" in result.stderr
+        assert list(locked.iterdir()) == []
+    finally:
+        locked.chmod(0o755)

@@ -6,6 +6,7 @@ stderr naming the problem, no traceback, and the working tree exactly as it was 
 """
 
 import hashlib
+import json
 import os
 import subprocess
 import sys
@@ -13,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 
+from neurocoach.eeg.io.dataset import DATASET_FILE
 from neurocoach.store import run_store
 
 
@@ -55,6 +57,17 @@ def _setup(root):
     (root / "not-yaml.yaml").write_text("paradigm: [seed001\n")
     (root / "bad-value.yaml").write_text("paradigm: seed001\nonline_trials: -4\n")
     _damaged_store(root)
+    descriptions = {"ds-list": [], "ds-files-5": {"files": 5},
+                    "ds-no-path": {"files": [{"subject": "01", "session": "1"}]},
+                    "ds-n-times": {"files": [{"path": "a.fif", "subject": "01", "session": "1",
+                                              "n_times": "abc"}]},
+                    "ds-outside": {"files": [{"path": "/etc/passwd", "subject": "01",
+                                              "session": "1"}]},
+                    "ds-dotdot": {"files": [{"path": "../afile", "subject": "01",
+                                             "session": "1"}]}}
+    for name, desc in descriptions.items():
+        (root / name).mkdir()
+        (root / name / DATASET_FILE).write_text(json.dumps(desc))
 
 
 CASES = [
@@ -76,6 +89,14 @@ CASES = [
     ("live-replay-no-run", ["live", "replay", "empty", "--out", "new"], ["empty"]),
     ("live-speed-zero", ["live", "virtual-lab", "--paradigm", "seed001", "--speed", "0"],
      ["--speed"]),
+    *[(f"decode-{name}", ["decode", "benchmark", "--paradigm", "seed001", "--data", name,
+                          "--out", "new"], words)
+      for name, words in [("ds-list", ["damaged", "JSON object"]),
+                          ("ds-files-5", ["damaged", "'files'"]),
+                          ("ds-no-path", ["files[0]", "'path'"]),
+                          ("ds-n-times", ["n_times", "'abc'"]),
+                          ("ds-outside", ["/etc/passwd", "leaves"]),
+                          ("ds-dotdot", ["../afile", "leaves"])]],
     ("decode-data-missing", ["decode", "benchmark", "--paradigm", "seed001", "--data", "missing",
                              "--out", "new"],
      ["--data", "missing"]),

@@ -69,3 +69,21 @@ def test_simulated_session_yields_a_recording_per_throw_with_the_truth():
         assert r.eeg_v.shape == (7, 690)
         assert r.action_vector.shape == (18,)
         assert isinstance(r.success, bool)
+
+
+def test_the_errp_decision_is_the_fitted_detector_s_own_predict():
+    """decode_windows takes the ErrP decision from the probability it computes (0.5):
+    it must equal each fitted detector's predict, seed 000's SVM and our LDA."""
+    from neurocoach.eeg import detectors as det
+    from neurocoach.eeg.simulate import simulate_trials
+
+    rng = np.random.default_rng(3)
+    errp = rng.random(120) < 0.5
+    trials = simulate_trials(np.ones(120, bool), errp, rng)
+    X, y = det.errp_epochs(trials, errp)
+    for detector in (det.make_errp_detector(), det.make_errp_detector_ours()):
+        detector.fit(X[:80], y[:80])
+        always = FeedbackDecoder(MarkerDetector(0), detector)
+        erd_x = np.ones((40, 1, 1))  # the ERD/ERS stand-in finds a throw in every trial
+        decided = [f.errp_detected for f in always.decode_windows(erd_x, X[80:])]
+        assert decided == detector.predict(X[80:]).astype(bool).tolist()

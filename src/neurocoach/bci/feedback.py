@@ -94,7 +94,9 @@ class FeedbackDecoder:
         """Decode already-cut detector inputs, shapes (n, n_channels, n_times)."""
         erd = self.erd_detector.predict(erd_x).astype(bool)
         p_error = errp_probability(self.errp_detector, errp_x)
-        errp = self.errp_detector.predict(errp_x).astype(bool)
+        # the detector's own decision, without running it twice: predict_proba's argmax
+        # and the decision function's sign both fall on 0.5 (a tie is class 0 in both)
+        errp = p_error > 0.5
         out = []
         for found, p, err in zip(erd, p_error, errp):
             if not found:

@@ -14,7 +14,7 @@ from typing import Optional
 
 import typer
 
-from neurocoach._validate import check_option, parse_int
+from neurocoach._validate import InputError, check_option, parse_int
 from neurocoach.cli._options import as_options
 from neurocoach.report.decode_tables import table_lines
 
@@ -90,9 +90,15 @@ def benchmark(
     with as_options(options):
         config = BenchmarkConfig.preset(size, paradigm=paradigm,
                                         data=None if data is None else str(data))
+    made = out is None or not Path(out).exists()
     folder = new_run_dir(out, f"decode-{paradigm}")
-    with as_options(options):
-        result = run_benchmark(config, folder, rng_seed=rng_seed)
+    try:
+        with as_options(options):
+            result = run_benchmark(config, folder, rng_seed=rng_seed)
+    except InputError:  # a damaged dataset is found while reading it: leave nothing
+        if made and not any(folder.iterdir()):
+            folder.rmdir()
+        raise
     for line in table_lines(result):
         typer.echo(line)
     typer.echo(f"Run directory: {folder} (benchmark.json, CSV tables, figures)")

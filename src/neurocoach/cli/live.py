@@ -5,7 +5,8 @@
 session says it is complete. ``neurocoach live run --paradigm ... [--config lab.yaml]
 --out DIR`` (or ``--resume DIR``) runs the session against the lab's streams and ends by
 itself when it is complete; ``neurocoach live replay DIR --out DIR2 [--speed X]`` plays
-a session's recording back through the same loop. Bad input raises
+a session's recording back through the same loop; ``neurocoach live brainflow --board
+...`` publishes a BrainFlow board as the lab's EEG stream. Bad input raises
 :class:`~neurocoach._validate.InputError`, which ``neurocoach``'s entry point prints as
 one line with exit status 2.
 """
@@ -92,6 +93,31 @@ def virtual_lab(
         raise typer.Exit(130) from None
     console.print(f"virtual lab: the session is complete; {served['trials']} trials, "
                   f"{served['stream_s']:.0f} s of stream.")
+
+
+@live_app.command("brainflow")
+def brainflow(
+    board: str = typer.Option("synthetic", help="synthetic, cyton, cyton-daisy, ganglion, "
+                              "unicorn, muse-2 or muse-s."),
+    serial_port: Optional[str] = typer.Option(None, help="The board's serial port."),
+    source_id: Optional[str] = typer.Option(None, help="LSL source id to publish under "
+                                            "(default brainflow-<board>); pin it in "
+                                            "lab.yaml."),
+) -> None:
+    """Publish a BrainFlow board as an LSL EEG stream (on the LSL clock) until Ctrl-C."""
+    from neurocoach.bci.live.brainflow_bridge import BrainFlowBridge
+
+    bridge = BrainFlowBridge(board, serial_port=serial_port, source_id=source_id)
+    bridge.open()
+    console.print(f"BrainFlow {board}: {len(bridge.channels)} EEG channels at "
+                  f"{bridge.sfreq_hz:g} Hz as LSL stream BrainFlow-{bridge.name} (source_id "
+                  f"{bridge.source_id}); Ctrl-C stops.")
+    try:
+        bridge.run()
+    except KeyboardInterrupt:
+        bridge.close()
+        console.print(f"stopped after {bridge.n_pushed} samples.")
+        raise typer.Exit(130) from None
 
 
 def _run(session, total: int) -> dict:

@@ -263,6 +263,40 @@ def _normalise_annotations(raw: mne.io.BaseRaw) -> mne.io.BaseRaw:
     return raw
 
 
+def _check_description(desc: object, desc_file: Path, root: Path) -> list[dict]:
+    """The description's ``files``, each checked; one line naming the first fault.
+
+    A description from elsewhere may name files outside its directory (an absolute
+    path, ``..``): refused, like a missing key or a value of the wrong type.
+    """
+    damaged = f"{desc_file}: the dataset description is damaged"
+    if not isinstance(desc, dict):
+        raise InputError(f"{damaged}: a JSON object was expected, got a "
+                         f"{type(desc).__name__}; write it again with 'neurocoach data "
+                         "simulate'.")
+    files = desc.get("files")
+    if not isinstance(files, list):
+        raise InputError(f"{damaged}: 'files' must be a list of recordings, got "
+                         f"{type(files).__name__}.")
+    if desc.get("format") == "bids":
+        return files
+    for k, f in enumerate(files):
+        where = f"{damaged}: files[{k}]"
+        if not isinstance(f, dict):
+            raise InputError(f"{where} must be an object with path, subject and session.")
+        for key in ("path", "subject", "session"):
+            if not isinstance(f.get(key), (str, int)) or isinstance(f.get(key), bool):
+                raise InputError(f"{where} has no valid {key!r} (got {f.get(key)!r}).")
+        rel = Path(str(f["path"]))
+        if rel.is_absolute() or ".." in rel.parts:
+            raise InputError(f"{where}: path {str(rel)!r} leaves the dataset's directory; "
+                             "a description may name only files inside it.")
+        n = f.get("n_times")
+        if n is not None and (not isinstance(n, int) or isinstance(n, bool) or n < 1):
+            raise InputError(f"{where}: n_times must be a positive integer; got {n!r}.")
+    return files
+
+
 def read_dataset(path: str | Path) -> tuple[str | None, list[Recording]]:
     """Read a directory of recordings.
 
@@ -287,10 +321,10 @@ def read_dataset(path: str | Path) -> tuple[str | None, list[Recording]]:
     if desc_file.exists():
         try:
             desc = json.loads(desc_file.read_text())
-            files = desc["files"]
-        except (json.JSONDecodeError, KeyError) as err:
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:
             raise InputError(f"{desc_file}: unreadable ({type(err).__name__}); the "
                              "dataset description is damaged.") from None
+        files = _check_description(desc, desc_file, root)
         if desc.get("format") == "bids":
             return _read_bids(root)
         recs = []

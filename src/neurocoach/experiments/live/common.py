@@ -11,6 +11,8 @@ description and its stamps are the local clock itself (after LSL's clock correct
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -18,7 +20,7 @@ from typing import Any
 import numpy as np
 import sklearn
 
-__all__ = ["StreamClock", "TrialRecord", "fast_checks", "latency_summary",
+__all__ = ["StreamClock", "TrialRecord", "fast_checks", "fit_in_thread", "latency_summary",
            "timing_description"]
 
 
@@ -130,3 +132,23 @@ def fast_checks():
     """
     with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
         yield
+
+
+def fit_in_thread(work: Callable[[], dict[str, Any]],
+                  done: Callable[[dict[str, Any]], None]) -> threading.Thread:
+    """Run a calibration fit in a daemon thread, so the loop keeps reading the streams.
+
+    ``done`` receives what ``work`` returns, or ``{"error": "<type>: <message>"}`` if it
+    raised: the paradigm reports a failed fit and calibrates on more trials, the session
+    goes on.
+    """
+    def guarded() -> None:
+        try:
+            result = work()
+        except Exception as err:  # noqa: BLE001 (reported by the loop, which goes on)
+            result = {"error": f"{type(err).__name__}: {err}"}
+        done(result)
+
+    thread = threading.Thread(target=guarded, name="calibration-fit", daemon=True)
+    thread.start()
+    return thread

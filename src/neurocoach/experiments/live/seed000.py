@@ -45,7 +45,7 @@ from neurocoach.bci.lsl import THROW_CHANNELS, throw_from_vector
 from neurocoach.eeg import detectors as det
 from neurocoach.eeg.persistence import load_detector, save_detector
 from neurocoach.eeg.simulate import SEED000_CHANNELS
-from neurocoach.experiments.live.common import TrialRecord, fast_checks
+from neurocoach.experiments.live.common import TrialRecord, fast_checks, fit_in_thread
 from neurocoach.experiments.seed000.study import learn_from_trial
 from neurocoach.learn.automaton import LearningAutomaton
 from neurocoach.learn.quantise import ActionQuantiser
@@ -372,7 +372,7 @@ class Seed000Live:
         actions = np.stack(c["actions"])
         rng = keyed_generator(self.engine.rng_seed, 8, 0)
 
-        def work() -> None:
+        def work() -> dict[str, Any]:
             erd, errp = det.make_detector_pair("paper" if self.config.decoder == "seed"
                                                else "ours")
             metrics = {}
@@ -381,18 +381,11 @@ class Seed000Live:
                 metrics[name] = {k: v for k, v in scores.items() if k != "y_pred"}
             erd.fit(X_erd, y_erd)
             errp.fit(X_errp, y)
-            self._fitted = {"erd": erd, "errp": errp, "metrics": metrics, "n": len(y),
-                            "quantiser": ActionQuantiser.from_samples(actions, 2)}
-
-        def guarded() -> None:
-            try:
-                work()
-            except Exception as err:  # noqa: BLE001 (reported by the loop, which goes on)
-                self._fitted = {"error": f"{type(err).__name__}: {err}"}
+            return {"erd": erd, "errp": errp, "metrics": metrics, "n": len(y),
+                    "quantiser": ActionQuantiser.from_samples(actions, 2)}
 
         self._fitted = None
-        self._fitting = threading.Thread(target=guarded, name="calibration-fit", daemon=True)
-        self._fitting.start()
+        self._fitting = fit_in_thread(work, lambda result: setattr(self, "_fitted", result))
         if wait:
             self._fitting.join()
             self._finish_fit()

@@ -50,7 +50,7 @@ from neurocoach.bci.live.buffer import SampleBuffer, WindowRefused
 from neurocoach.bci.live.filters import StreamingFilter, butter_bandpass_sos, notch_sos
 from neurocoach.eeg.persistence import load_detector, save_detector
 from neurocoach.eeg.simulate_seed001 import SEED001_CHANNELS
-from neurocoach.experiments.live.common import TrialRecord, fast_checks
+from neurocoach.experiments.live.common import TrialRecord, fast_checks, fit_in_thread
 from neurocoach.experiments.seed001.simulation import make_seed001_decoder
 from neurocoach.learn.basket_adaptive import AdaptiveConfig, run_target_adaptive
 from neurocoach.learn.basket_learners import (
@@ -423,7 +423,7 @@ class Seed001Live:
         seed_fit = int(keyed_generator(self.rng_seed, 9, 2).integers(2**31))
         seed_cv = int(keyed_generator(self.rng_seed, 9, 3).integers(2**31))
 
-        def work() -> None:
+        def work() -> dict[str, Any]:
             decoder = make_seed001_decoder(list(self.channels), fs,
                                            self.protocol.epoch_tmin_s, random_state=seed_fit,
                                            classifier=DECODERS[self.decoder_kind])
@@ -436,17 +436,10 @@ class Seed001Live:
             else:
                 confusion = np.full((N_BASKETS, N_BASKETS), 1.0 / N_BASKETS)
             decoder.fit(X, y)
-            self._fitted = {"decoder": decoder, "confusion": confusion, "n": len(y)}
-
-        def guarded() -> None:
-            try:
-                work()
-            except Exception as err:  # noqa: BLE001 (reported by the loop, which goes on)
-                self._fitted = {"error": f"{type(err).__name__}: {err}"}
+            return {"decoder": decoder, "confusion": confusion, "n": len(y)}
 
         self._fitted = None
-        self._fitting = threading.Thread(target=guarded, name="calibration-fit", daemon=True)
-        self._fitting.start()
+        self._fitting = fit_in_thread(work, lambda result: setattr(self, "_fitted", result))
         if wait:
             self._fitting.join()
             self._finish_fit()

@@ -1,15 +1,17 @@
 """Bad inputs through the command line, as a review would try them (issue 26).
 
-Each row runs one command in a subprocess and must end with exit status 2, one line on
-stderr naming the problem, no traceback, and the working tree exactly as it was (no
-``--out`` directory left behind, no file changed).
+Each row runs one command line in a process of its own (forked from one warmed-up
+interpreter by ``tests/cli_driver.py``, through the console script's entry point) and
+must end with exit status 2, one line on stderr naming the problem, no traceback, and
+the working tree exactly as it was (no ``--out`` directory left behind, no file
+changed).
 """
 
-import hashlib
 import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,19 +19,7 @@ import pytest
 from neurocoach.eeg.io.dataset import DATASET_FILE
 from neurocoach.store import run_store
 
-
-def _tree(root):
-    """Every path under ``root`` with what it is: a file's digest, a link's target."""
-    out = {}
-    for path in sorted(root.rglob("*")):
-        key = str(path.relative_to(root))
-        if path.is_symlink():
-            out[key] = "link->" + os.readlink(path)
-        elif path.is_file():
-            out[key] = hashlib.sha256(path.read_bytes()).hexdigest()
-        else:
-            out[key] = "dir"
-    return out
+DRIVER = Path(__file__).with_name("cli_driver.py")
 
 
 def _damaged_store(root):
@@ -104,23 +94,38 @@ CASES = [
 
 
 @pytest.fixture(scope="module")
-def workdir(tmp_path_factory):
+def outcomes(tmp_path_factory):
+    """Every row's exit status, stderr and whether the tree changed, in one driver run."""
     root = tmp_path_factory.mktemp("bad")
     _setup(root)
-    return root
+    spec = {"cwd": str(root), "rows": [c[1] for c in CASES]}
+    done = subprocess.run([sys.executable, str(DRIVER)], input=json.dumps(spec),
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return dict(zip([c[0] for c in CASES], json.loads(done.stdout), strict=True))
 
 
-@pytest.mark.parametrize("args, words", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_a_bad_input_is_one_line_exit_2_and_changes_nothing(workdir, args, words):
-    before = _tree(workdir)
-    result = subprocess.run([sys.executable, "-m", "neurocoach", *args], cwd=workdir,
-                            capture_output=True, text=True, timeout=120)
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode == 2, (result.returncode, result.stderr[-2000:])
-    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr[-2000:]
+@pytest.mark.parametrize("name, words", [(c[0], c[2]) for c in CASES],
+                         ids=[c[0] for c in CASES])
+def test_a_bad_input_is_one_line_exit_2_and_changes_nothing(outcomes, name, words):
+    result = outcomes[name]
+    lines = result["stderr"].strip().splitlines()
+    assert result["code"] == 2, (result["code"], result["stderr"][-2000:])
+    assert len(lines) == 1 and "Traceback" not in result["stderr"], result["stderr"][-2000:]
     for word in words:
         assert word in lines[0], lines[0]
-    assert _tree(workdir) == before
+    assert not result["tree_changed"]
+
+
+def test_the_driver_sees_a_traceback_and_a_changed_tree(tmp_path):
+    """The table's checks can fail: a command that crashes, or writes, is seen."""
+    spec = {"cwd": str(tmp_path), "entry": "probe", "rows": [["raise"], ["write", "made"]]}
+    done = subprocess.run([sys.executable, str(DRIVER)], input=json.dumps(spec),
+                          capture_output=True, text=True, timeout=300)
+    crashed, wrote = json.loads(done.stdout)
+    assert crashed["code"] == 1 and "Traceback" in crashed["stderr"]
+    assert "RuntimeError: a bug" in crashed["stderr"] and not crashed["tree_changed"]
+    assert wrote["code"] == 2 and wrote["tree_changed"]
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes anywhere: no unwritable parent")

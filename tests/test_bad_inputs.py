@@ -87,6 +87,8 @@ CASES = [
                           ("ds-n-times", ["n_times", "'abc'"]),
                           ("ds-outside", ["/etc/passwd", "leaves"]),
                           ("ds-dotdot", ["../afile", "leaves"])]],
+    ("seed001-runs-beyond-memory", ["experiment", "seed001", "--runs", "1000000000000",
+                                    "--out", "new"], ["--runs", "10000000"]),
     ("decode-data-missing", ["decode", "benchmark", "--paradigm", "seed001", "--data", "missing",
                              "--out", "new"],
      ["--data", "missing"]),

@@ -27,6 +27,10 @@ from neurocoach.report.seed001_tables import confusion_table, goal_lines, learne
 
 logger = logging.getLogger(__name__)
 
+#: --runs at most: each run keeps about 36 bytes of results, so 10 million (a thousand
+#: times the paper's 10,000) is 0.4 GB
+MAX_SEED001_RUNS = 10_000_000
+
 experiment_app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
@@ -69,7 +73,8 @@ def seed001(
 
     check_option("--size", size, s1.SIZES)
     check_option("--participant", participant, _PARTICIPANT_CHOICES)
-    n_runs = None if runs is None else parse_int("--runs", runs, min_value=1)
+    n_runs = None if runs is None else parse_int("--runs", runs, min_value=1,
+                                                 max_value=MAX_SEED001_RUNS)
     rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
     sim_target = None if target is None else parse_int("--target", target, min_value=1,
                                                        max_value=5)

@@ -49,9 +49,8 @@ def new_run_dir(out: Path | None, prefix: str, *, resumable: bool = False) -> Pa
     if out.is_dir() and any(out.iterdir()):
         hint = ", or continue a stopped run with --resume" if resumable else ""
         raise InputError(f"--out {out} already holds files; choose a new directory{hint}.")
-    ancestor = next(p for p in (out, *out.parents) if p.exists() or p == Path(p.anchor)
-                    or p == Path("."))
-    if ancestor.exists() and not ancestor.is_dir():
+    ancestor = next((p for p in (out, *out.parents) if p.exists()), Path("."))
+    if not ancestor.is_dir():
         raise InputError(f"--out {out}: {ancestor} is a file, not a directory; choose a "
                          "directory under a directory.")
     if ancestor.is_dir() and not os.access(ancestor, os.W_OK | os.X_OK):

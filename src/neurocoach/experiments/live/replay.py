@@ -233,24 +233,23 @@ def check_replayable(run_dir: Path) -> tuple[dict[str, Any], LabConfig, list[Pat
 def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) -> dict[str, Any]:
     """Replay the session of ``run_dir`` into the new run directory ``out``.
 
-    Returns the replay's ``live.json`` (with ``replay_of``: the original directory, and
-    ``same_decisions``: whether every trial's decision equals the original's, when the
-    original has its ``live.json``).
+    Returns the replay's ``live.json`` with ``replay_of`` (the original directory),
+    ``same_decisions`` (whether every trial's decision equals the original's) and
+    ``not_replayed``; the verdict is also written to :data:`REPLAY_FILENAME`.
     """
     run_dir = Path(run_dir)
     stored, config, parts = check_replayable(run_dir)
     with run_store.open_existing(run_dir) as store:
-        original = [r for r, _ in store.live_trials(int(stored["run_id"]))]
+        rows = store.live_trials(int(stored["run_id"]))  # (record, windows) per trial
+        # each part's first EEG stamp, and the trial it began at
+        saved = [store.load_checkpoint(int(stored["run_id"]), f"live_part_{n + 1}")
+                 for n in range(len(parts))]
+    original = [r for r, _ in rows]
     timing = {r["trial"]: r["reason"] for r in original if r["excluded"]
               and str(r.get("reason", "")).startswith(_TIMING_REASONS)}
     complete = (run_dir / RESULTS_FILENAME).exists()
     unrecorded: list[int] = []
     result: dict[str, Any] = {}
-    session = None
-    with run_store.open_existing(run_dir) as store:
-        # each part's first EEG stamp, and the trial it began at
-        saved = [store.load_checkpoint(int(stored["run_id"]), f"live_part_{n + 1}")
-                 for n in range(len(parts))]
     for n, part in enumerate(parts):
         first = None if saved[n] is None else float(saved[n][1]["first_eeg_stamp"])
         # a part that a stop or a crash ended: the next part began at this trial
@@ -281,45 +280,36 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
                                "trial; stopping it (its decisions differ from the original's)")
                 session.stop_event.set()
         threading.Thread(target=stop_when_played, daemon=True).start()
-        try:
-            result = session.run()
-        finally:
-            session.finished.set()
+        result = session.run()
         feeder.join(timeout=5.0)
         player.close()
         if stop_after is not None and len(session.records) < stop_after:
-            unrecorded += _copy_unrecorded(run_dir, out, len(session.records), stop_after)
+            unrecorded += _copy_unrecorded(rows[len(session.records):stop_after], out)
     if unrecorded:
         logger.warning("trials %s were committed but not recorded (a crash cut the "
                        "recording): taken from the original's store, not replayed",
                        _ranges(unrecorded))
-    if session is not None:
-        # a replay of a complete session that had to be stopped has diverged: its
-        # records say up to where it agreed
-        mine = [(r.trial, r.decision) for r in session.records]
-        theirs = [(t["trial"], t["decision"]) for t in original]
-        result["same_decisions"] = mine == theirs
-    result["replay_of"] = str(run_dir)
-    result["not_replayed"] = unrecorded
-    if session is not None:
-        differ = [t for (t, d), (_, o) in zip(mine, theirs) if d != o]
-        rd.write_json_exclusive(out / REPLAY_FILENAME, {
-            "replay_of": str(run_dir), "same_decisions": result["same_decisions"],
-            "n_trials": len(mine), "n_original": len(theirs), "differing_trials": differ,
-            "not_replayed": unrecorded})
+    # a replay of a complete session that had to be stopped has diverged: its records
+    # say up to where it agreed
+    mine = [(r.trial, r.decision) for r in session.records]
+    theirs = [(t["trial"], t["decision"]) for t in original]
+    verdict = {"replay_of": str(run_dir), "same_decisions": mine == theirs,
+               "n_trials": len(mine), "n_original": len(theirs),
+               "differing_trials": [t for (t, d), (_, o) in zip(mine, theirs) if d != o],
+               "not_replayed": unrecorded}
+    rd.write_json_exclusive(out / REPLAY_FILENAME, verdict)
+    result.update({k: verdict[k] for k in ("replay_of", "same_decisions", "not_replayed")})
     return result
 
 
-def _copy_unrecorded(run_dir: Path, out: Path, first: int, stop: int) -> list[int]:
-    """Copy the original's trials ``first..stop-1`` (committed, never recorded) to ``out``.
+def _copy_unrecorded(rows: list[tuple[dict, dict | None]], out: Path) -> list[int]:
+    """Copy the original's trials ``rows`` (committed, never recorded) to ``out``'s store.
 
     A process killed mid-session commits each trial at once, while the recorder writes
     in chunks: the last trials before the crash can be in the store and not in the XDF.
     The next part resumed after them, so the replay takes them (their windows included:
     the learner is rebuilt from them) and says so in ``not_replayed``.
     """
-    with run_store.open_existing(run_dir) as original:
-        rows = original.live_trials(int(original.run()["run_id"]))[first:stop]
     with run_store.open_existing(out) as store:
         run_id = int(store.run()["run_id"])
         for record, windows in rows:

@@ -150,12 +150,12 @@ class Seed000Live:
                                   "the trial under way is excluded; resynchronising on the "
                                   "next fixation")
                 reason = f"unknown marker {text!r}"
-                n = len(self.engine.records)
                 # an exclusion is committed at once: it takes the next trial index
-                if self.open is not None and self.engine.order_excluded(n, reason):
-                    self._exclude_open(reason)
-                elif self.ready and self.engine.order_excluded(n, reason):
-                    self._exclude_head(reason)
+                if self.engine.order_excluded(len(self.engine.records), reason):
+                    if self.open is not None:
+                        self._exclude_open(reason)
+                    elif self.ready:
+                        self._exclude_head(reason)
                 continue
             if head == "state":
                 self.box = self._parse_box(text)

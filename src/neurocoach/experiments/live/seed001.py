@@ -352,21 +352,23 @@ class Seed001Live:
         self.early = [e for e in self.early if e[1] >= trial]
         hit = self.engine.original_reason(trial, ("unknown marker", "no move marker"))
         if hit is not None:  # a replay: the original excluded this trial for its timing
-            self.pending = {"basket": basket, "commanded": now, "trial": trial,
-                            "phase": self.phase}
+            self._pend(basket, trial, now)
             self._exclude_pending(hit)
             return
         if self.early and self.early[0][1] == trial:
             # the move this session would command, already shown (a replay's): taken as
             # the answer to it, a wrong basket included
             seen, _, onset = self.early.pop(0)
-            self.pending = {"basket": basket, "commanded": onset, "trial": trial,
-                            "phase": self.phase}
+            self._pend(basket, trial, onset)
             self._onset(seen, trial, onset)
             return
         if not self.engine.move_robot(basket, trial, self.phase):
             return
-        self.pending = {"basket": basket, "commanded": now, "trial": trial,
+        self._pend(basket, trial, now)
+
+    def _pend(self, basket: int, trial: int, commanded: float) -> None:
+        """The trial under way: a move to ``basket`` commanded at data time ``commanded``."""
+        self.pending = {"basket": basket, "commanded": commanded, "trial": trial,
                         "phase": self.phase}
 
     def _planned(self) -> int | None:

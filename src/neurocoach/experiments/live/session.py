@@ -352,6 +352,12 @@ class LiveSession:
 
     def run(self) -> dict[str, Any]:
         """Run the session to its end; write and return ``live.json``."""
+        try:
+            return self._run()
+        finally:
+            self.finished.set()
+
+    def _run(self) -> dict[str, Any]:
         self._connect()
         try:
             self._start_recording()

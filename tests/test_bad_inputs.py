@@ -47,6 +47,15 @@ def _setup(root):
     (root / "not-yaml.yaml").write_text("paradigm: [seed001\n")
     (root / "bad-value.yaml").write_text("paradigm: seed001\nonline_trials: -4\n")
     _damaged_store(root)
+    (root / "unknown-config").mkdir()
+    run_store.create(root / "unknown-config", ("seed000", {"size": "small", "gravity": 3},
+                                               0)).close()
+    plans = {"plan-not-json": "{", "plan-list": "[]",
+             "plan-unknown-key": json.dumps({"experiment": "seed002", "rng_seed": 0,
+                                             "config": {"size": "small", "warp": 9}})}
+    for name, text in plans.items():
+        (root / name).mkdir()
+        (root / name / "seed002_plan.json").write_text(text)
     descriptions = {"ds-list": [], "ds-files-5": {"files": 5},
                     "ds-no-path": {"files": [{"subject": "01", "session": "1"}]},
                     "ds-n-times": {"files": [{"path": "a.fif", "subject": "01", "session": "1",
@@ -89,6 +98,15 @@ CASES = [
                           ("ds-dotdot", ["../afile", "leaves"])]],
     ("seed001-runs-beyond-memory", ["experiment", "seed001", "--runs", "1000000000000",
                                     "--out", "new"], ["--runs", "10000000"]),
+    ("resume-unknown-config-key", ["demo", "--resume", "unknown-config"],
+     ["'gravity'", "does not know"]),
+    *[(f"seed002-resume-{name}", ["experiment", "seed002", "--resume", name], words)
+      for name, words in [("plan-not-json", ["not a readable plan"]),
+                          ("plan-list", ["a list, not a JSON object"]),
+                          ("plan-unknown-key", ["'warp'", "does not know"])]],
+    ("simulate-beyond-memory", ["data", "simulate", "--paradigm", "seed000", "--subjects",
+                                "1000", "--sessions", "100", "--trials", "100000", "--out",
+                                "new"], ["GiB of memory", "--trials"]),
     ("decode-data-missing", ["decode", "benchmark", "--paradigm", "seed001", "--data", "missing",
                              "--out", "new"],
      ["--data", "missing"]),
@@ -143,3 +161,22 @@ def test_an_unwritable_parent_is_one_line(tmp_path):
         assert list(locked.iterdir()) == []
     finally:
         locked.chmod(0o755)
+
+
+def test_a_read_only_run_directory_is_refused_before_any_work(tmp_path, monkeypatch):
+    """--resume of a run this user cannot write fails at once, not after minutes of
+    work (``os.access`` is stood in for: the suite may run as root, who writes anywhere)."""
+    from neurocoach.experiments.seed000.study import run as run_seed000
+    from neurocoach.store import run_dir
+
+    run = tmp_path / "run"
+    run.mkdir()
+    run_store.create(run, ("seed000", {"size": "small"}, 0)).close()
+    read_only = {run / run_store.STORE_FILENAME}
+    real_access = os.access
+    monkeypatch.setattr(run_dir.os, "access",
+                        lambda p, mode: Path(p) not in read_only and real_access(p, mode))
+    before = sorted((p.name, p.stat().st_mtime_ns) for p in run.iterdir())
+    with pytest.raises(Exception, match="run.sqlite is not writable by this user"):
+        run_seed000(run, resume=True)
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in run.iterdir()) == before

@@ -206,3 +206,27 @@ def test_bad_files_name_themselves(tmp_path):
         read_raw(tmp_path / "x.txt") if (tmp_path / "x.txt").write_text("1") else None
     with pytest.raises(InputError, match="no recording found"):
         read_dataset(tmp_path / "empty") if (tmp_path / "empty").mkdir() is None else None
+
+
+def test_an_edf_cut_short_is_refused(tmp_path):
+    """An EDF whose header promises more records than the file holds (MNE warns, then
+    reads what is there) is refused; the whole file reads."""
+    info = mne.create_info(["Cz", "Pz"], 100.0, "eeg")
+    data = np.random.default_rng(0).normal(size=(2, 2000)) * 1e-5
+    mne.io.RawArray(data, info, verbose="error").export(tmp_path / "whole.edf",
+                                                        verbose="error")
+    whole = (tmp_path / "whole.edf").read_bytes()
+    assert read_raw(tmp_path / "whole.edf").n_times == 2000
+    (tmp_path / "half.edf").write_bytes(whole[: len(whole) * 2 // 3])
+    with pytest.raises(InputError, match="half.edf: its header promises more data"):
+        read_raw(tmp_path / "half.edf")
+
+
+@pytest.mark.parametrize("paradigm, trials, runs", [("seed000", 6, 2), ("seed001", 2, 1)])
+def test_the_memory_estimate_is_what_the_simulator_holds(paradigm, trials, runs):
+    from neurocoach.eeg.io.dataset import dataset_bytes, simulate_dataset
+
+    recs = simulate_dataset(paradigm, 1, 0, n_sessions=2, trials_per_session=trials,
+                            runs_per_session=runs)
+    held = sum(r.raw.get_data().nbytes for r in recs)
+    assert dataset_bytes(paradigm, 1, 2, trials, runs) == held

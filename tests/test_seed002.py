@@ -381,11 +381,8 @@ def _write_marker(path):
         handle.write("ran")
 
 
-@pytest.mark.parametrize("victim", ["model.zip", "replay_buffer.pkl"])
-def test_a_checkpoint_with_a_replaced_pickle_is_refused_before_loading(tmp_path, victim):
-    import pickle
-    import zipfile
-
+def _killed_ddpg_run(tmp_path):
+    """A DDPG run stopped after its first checkpoint: (spec, kwargs, checkpoint dir)."""
     spec = RunSpec("ddpg", 1, "default:0.1", 0)
     settings = dict(cfg.algorithm_settings("ddpg", "small"), net_arch=[16, 16])
     kwargs = dict(algo_class="BaselinesDDPG", her=False, settings=settings, rng_seed=0,
@@ -402,7 +399,15 @@ def test_a_checkpoint_with_a_replaced_pickle_is_refused_before_loading(tmp_path,
 
     with pytest.raises(Killed):
         train_run(spec, tmp_path / spec.run_id, advance=kill_after_170, **kwargs)
-    ckpt = tmp_path / spec.run_id / "checkpoint"
+    return spec, kwargs, tmp_path / spec.run_id / "checkpoint"
+
+
+@pytest.mark.parametrize("victim", ["model.zip", "replay_buffer.pkl"])
+def test_a_checkpoint_with_a_replaced_pickle_is_refused_before_loading(tmp_path, victim):
+    import pickle
+    import zipfile
+
+    spec, kwargs, ckpt = _killed_ddpg_run(tmp_path)
     marker = tmp_path / "ran"
     evil = pickle.dumps(_Payload(marker))
     if victim == "model.zip":  # SB3's data entry is cloudpickled
@@ -415,3 +420,18 @@ def test_a_checkpoint_with_a_replaced_pickle_is_refused_before_loading(tmp_path,
     assert not marker.exists()
     pickle.loads(evil)  # the payload is live: unpickled, it runs
     assert marker.exists()
+
+
+def test_a_sealed_checkpoint_that_does_not_load_is_one_line(tmp_path):
+    """The user's own model.zip cut short (and sealed so): one line, not a traceback."""
+    from neurocoach.experiments.seed002.runs import STATE_FILE
+    from neurocoach.store.sealed import seal_files
+
+    spec, kwargs, ckpt = _killed_ddpg_run(tmp_path)
+    data = (ckpt / "model.zip").read_bytes()
+    (ckpt / "model.zip").write_bytes(data[: len(data) // 2])
+    state = json.loads((ckpt / STATE_FILE).read_text())
+    state["sealed"] = seal_files(ckpt, spec.run_id, exclude=(STATE_FILE,))
+    (ckpt / STATE_FILE).write_text(json.dumps(state))
+    with pytest.raises(InputError, match="the checkpoint cannot be loaded .*delete"):
+        train_run(spec, tmp_path / spec.run_id, **kwargs)

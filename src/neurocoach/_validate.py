@@ -115,3 +115,40 @@ def parse_int(name: str, text: str, *, min_value: int | None = None,
         raise InputError(f"{name} must be an integer{lo}; got {text!r}.",
                          parameter=name) from None
     return check_int(name, number, min_value=min_value, max_value=max_value)
+
+
+def stored_config(cls: type, data: Any, where: str) -> Any:
+    """A configuration dataclass rebuilt from what a run stored, or one clear line.
+
+    A run directory may come from another version of neurocoach, or have been edited: a
+    key this version does not know, a missing one, or a value its checks refuse is an
+    :class:`InputError` naming ``where`` instead of a ``TypeError`` traceback.
+
+    Parameters
+    ----------
+    cls : type
+        The frozen configuration dataclass (``Seed000Config``, ``Seed002Config``...).
+    data : object
+        The stored mapping of its fields.
+    where : str
+        What to name in the message (the run directory or the file).
+    """
+    import dataclasses
+
+    if not isinstance(data, dict):
+        raise InputError(f"{where}: the stored config is a {type(data).__name__}, not a "
+                         "mapping; the run directory is damaged, start a new run.")
+    known = {f.name for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise InputError(f"{where}: the stored config has keys this version does not know "
+                         f"({', '.join(map(repr, unknown))}); resume it with the neurocoach "
+                         "that made it, or start a new run.")
+    try:
+        return cls(**data)
+    except InputError as err:
+        raise InputError(f"{where}: the stored config is refused ({err}); start a new "
+                         "run.") from None
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{where}: the stored config is not one this version can read "
+                         f"({err}); start a new run.") from None

@@ -50,6 +50,7 @@ def simulate(
     from neurocoach.eeg.io.dataset import (
         FORMATS,
         PARADIGMS,
+        check_fits_in_memory,
         simulate_dataset,
         write_dataset,
     )
@@ -62,6 +63,7 @@ def simulate(
     n_tr = _int("--trials", trials, 2, 100000)
     n_runs = _int("--runs", runs, 1, 1000)
     rng_seed = _int("--seed", seed, 0, 2**63 - 1)
+    check_fits_in_memory(paradigm, n_sub, n_ses, n_tr, n_runs)  # before --out is made
     folder = new_run_dir(out, "dataset")
     recs = simulate_dataset(paradigm, n_sub, rng_seed, n_sessions=n_ses,
                             trials_per_session=n_tr, runs_per_session=n_runs)

@@ -65,6 +65,23 @@ def new_run_dir(out: Path | None, prefix: str, *, resumable: bool = False) -> Pa
     return out
 
 
+def check_resumable(run_dir: Path, option: str = "--resume") -> None:
+    """Refuse, before any work, a run directory this user cannot write.
+
+    A resumed run writes its store, its checkpoints and its results into ``run_dir``:
+    a read-only directory (or a read-only file inside it) would otherwise fail after
+    minutes of work. Only the directory tree is looked at; nothing is written.
+    """
+    run_dir = Path(run_dir)
+    for folder, dirs, files in os.walk(run_dir):
+        for path in [Path(folder)] + [Path(folder) / f for f in files]:
+            mode = os.W_OK | (os.X_OK if path.is_dir() else 0)
+            if not path.is_symlink() and not os.access(path, mode):
+                raise InputError(f"{option} {run_dir}: {path} is not writable by this user; "
+                                 "make the run directory writable (chmod -R u+w) or copy "
+                                 "it, then resume.")
+
+
 def _finite(value: Any) -> Any:
     """Replace NaN and infinities (not JSON) by None, recursively."""
     if isinstance(value, float) and not math.isfinite(value):

@@ -49,6 +49,7 @@ import numpy as np
 
 from neurocoach import __version__
 from neurocoach._validate import InputError
+from neurocoach.store.run_dir import check_resumable
 
 logger = logging.getLogger(__name__)
 
@@ -477,4 +478,5 @@ def check_existing(run_dir: Path, option: str = "--resume") -> Path:
 def open_existing(run_dir: Path) -> RunStore:
     """Open the store of ``run_dir`` for resuming, after :func:`check_existing`."""
     path = check_existing(run_dir)
+    check_resumable(run_dir)
     return _open_locked(path)

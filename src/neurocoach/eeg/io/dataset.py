@@ -23,6 +23,7 @@ import dataclasses
 import datetime as dt
 import json
 import logging
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,8 +35,9 @@ from neurocoach._validate import InputError, check_float, check_int, check_optio
 from neurocoach.eeg.io.public import read_bnci2015_013, read_kaggle_ner2015
 from neurocoach.eeg.io.readers import MNE_EXTENSIONS, check_raw, read_raw
 
-__all__ = ["DATASET_FILE", "FORMATS", "PARADIGMS", "Recording", "simulate_dataset",
-           "write_dataset", "read_dataset"]
+__all__ = ["DATASET_FILE", "FORMATS", "MEMORY_FRACTION", "PARADIGMS", "Recording",
+           "check_fits_in_memory", "dataset_bytes", "simulate_dataset", "write_dataset",
+           "read_dataset"]
 
 logger = logging.getLogger(__name__)
 
@@ -74,6 +76,54 @@ class Recording:
 def _meas_date(subject: int, session: int) -> dt.datetime:
     return dt.datetime(2020, 1, 1, tzinfo=dt.timezone.utc) + dt.timedelta(
         days=100 * subject + session)
+
+
+#: How much of the machine's memory a simulated dataset may take (its recordings are held
+#: in memory until written, and writing copies them once more).
+MEMORY_FRACTION = 0.5
+_COPIES = 3  # the recordings, the writer's copy, and the simulator's working arrays
+
+
+def dataset_bytes(paradigm: str, n_subjects: int, n_sessions: int,
+                  trials_per_session: int, runs_per_session: int) -> int:
+    """The bytes of EEG (float64) that :func:`simulate_dataset` would hold in memory."""
+    from neurocoach.eeg.simulate import DEFAULT_PARAMS, SEED000_CHANNELS, n_times
+    from neurocoach.eeg.simulate_seed001 import SEED001_DEFAULT
+
+    if paradigm == "seed000":
+        per_session = trials_per_session * n_times(DEFAULT_PARAMS) * len(SEED000_CHANNELS)
+    else:
+        p = SEED001_DEFAULT
+        per_session = (runs_per_session * int(round(p.run_s * p.sfreq_hz))
+                       * len(p.channels))
+    return 8 * n_subjects * n_sessions * per_session
+
+
+def _memory_bytes() -> int:
+    """The machine's memory, or the container's limit where that is lower (cgroup v2)."""
+    physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    try:
+        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+    except OSError:
+        return physical
+    return min(physical, int(limit)) if limit.isdigit() else physical
+
+
+def check_fits_in_memory(paradigm: str, n_subjects: int, n_sessions: int,
+                         trials_per_session: int, runs_per_session: int) -> None:
+    """Refuse a dataset that :func:`simulate_dataset` could not hold in this machine's
+    memory (:data:`MEMORY_FRACTION` of it), before any of it is made."""
+    need = _COPIES * dataset_bytes(paradigm, n_subjects, n_sessions, trials_per_session,
+                                   runs_per_session)
+    limit = MEMORY_FRACTION * _memory_bytes()
+    if need > limit:
+        count, option = ((trials_per_session, "trials") if paradigm == "seed000"
+                         else (runs_per_session, "runs"))
+        raise InputError(
+            f"{n_subjects} subjects x {n_sessions} sessions x {count} {option} of {paradigm} "
+            f"would need about {need / 2**30:,.1f} GiB of memory; this machine allows "
+            f"{limit / 2**30:,.1f} GiB (half of its memory): give fewer --subjects, "
+            f"--sessions or --{option}, or make several datasets with different --seed.")
 
 
 def simulate_dataset(
@@ -122,6 +172,8 @@ def simulate_dataset(
     runs_per_session = check_int("runs_per_session", runs_per_session, min_value=1)
     snr = check_float("snr", snr, min_value=0.0, min_inclusive=False)
     rng_seed = check_int("rng_seed", rng_seed, min_value=0)
+    check_fits_in_memory(paradigm, n_subjects, n_sessions, trials_per_session,
+                          runs_per_session)
     out = []
     for s, seq in enumerate(np.random.SeedSequence(rng_seed).spawn(n_subjects), start=1):
         rng = np.random.default_rng(seq)

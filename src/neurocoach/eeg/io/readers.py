@@ -8,6 +8,7 @@ an :class:`~neurocoach._validate.InputError` that names the file.
 from __future__ import annotations
 
 import logging
+import warnings
 from pathlib import Path
 
 import mne
@@ -18,6 +19,9 @@ from neurocoach._validate import InputError
 __all__ = ["MNE_EXTENSIONS", "read_raw", "read_xdf", "check_raw"]
 
 logger = logging.getLogger(__name__)
+
+#: What MNE's EDF/BDF/GDF reader warns when the header's record count exceeds the file.
+_TRUNCATED = "does not match the file size"
 
 MNE_EXTENSIONS: tuple[str, ...] = (".edf", ".bdf", ".gdf", ".vhdr", ".set", ".fif",
                                    ".fif.gz", ".cnt", ".mff")
@@ -83,12 +87,21 @@ def read_raw(path: str | Path, *, check: bool = True) -> mne.io.BaseRaw:
         raw = read_xdf(path)
     elif ext in MNE_EXTENSIONS:
         try:
-            raw = mne.io.read_raw(path, preload=True, verbose="error")
+            with warnings.catch_warnings(record=True) as caught:  # kept off the terminal
+                warnings.simplefilter("always")
+                raw = mne.io.read_raw(path, preload=True, verbose="warning")
         except Exception as err:  # MNE raises many types for damaged files
             raise InputError(
                 f"{path}: cannot be read as {ext} ({type(err).__name__}: "
                 f"{str(err).splitlines()[0] if str(err) else 'no message'}); the file may be "
                 "truncated or damaged: copy it again from the source.") from None
+        for warning in caught:
+            logger.debug("%s: %s", path, warning.message)
+            if _TRUNCATED in str(warning.message):
+                raise InputError(
+                    f"{path}: its header promises more data than the file holds (cut short "
+                    f"after {raw.n_times} samples); copy it again from the source, or repair "
+                    "the header if the recording was stopped early.")
     else:
         raise InputError(
             f"{path}: unknown extension {ext!r}; readable are "

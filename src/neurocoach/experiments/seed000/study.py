@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from neurocoach._random import keyed_generator
-from neurocoach._validate import InputError, check_int, check_option
+from neurocoach._validate import InputError, check_int, check_option, stored_config
 from neurocoach.bci.feedback import Feedback, FeedbackDecoder
 from neurocoach.bci.source import SimulatedSession, TrialRecording, simulated_recordings
 from neurocoach.eeg import detectors as det
@@ -526,7 +526,11 @@ def run(
         if stored["kind"] != KIND:
             store.close()
             raise InputError(f"--resume {run_dir}: a {stored['kind']!r} run, not {KIND!r}.")
-        config = Seed000Config(**stored["config"])
+        try:
+            config = stored_config(Seed000Config, stored["config"], f"--resume {run_dir}")
+        except InputError:
+            store.close()
+            raise
         rng_seed = int(stored["rng_seed"])
         run_id = int(stored["run_id"])
     else:

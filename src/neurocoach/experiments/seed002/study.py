@@ -76,7 +76,7 @@ from typing import Any
 
 import numpy as np
 
-from neurocoach._validate import InputError, check_int, check_option
+from neurocoach._validate import InputError, check_int, check_option, stored_config
 from neurocoach.experiments.seed002 import config as cfg
 from neurocoach.experiments.seed002.config import env_kwargs, parse_condition
 from neurocoach.experiments.seed002.gif import write_gif
@@ -84,7 +84,7 @@ from neurocoach.experiments.seed002.reported import SEED002_REPORTED
 from neurocoach.experiments.seed002.runs import RunSpec
 from neurocoach.experiments.seed002.train import train_run
 from neurocoach.report import seed002_figures
-from neurocoach.store.run_dir import versions, write_json_exclusive
+from neurocoach.store.run_dir import check_resumable, versions, write_json_exclusive
 from neurocoach.world.precision_ball.env import PrecisionBallEnv
 from neurocoach.world.precision_ball.oracle import PhysicsOracle, measure_anchors
 
@@ -436,6 +436,19 @@ def _versions() -> dict[str, str]:
     return out
 
 
+def _read_plan(path: Path) -> dict[str, Any]:
+    """The stored plan of a study, or one line saying why it cannot be read."""
+    try:
+        plan = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise InputError(f"--resume {path}: not a readable plan ({type(err).__name__}); "
+                         "the run directory is damaged, start a new run.") from None
+    if not isinstance(plan, dict):
+        raise InputError(f"--resume {path}: the plan is a {type(plan).__name__}, not a JSON "
+                         "object; the run directory is damaged, start a new run.")
+    return plan
+
+
 def total_steps(config: Seed002Config) -> int:
     """Transitions the whole plan trains (for progress bars)."""
     return len(plan_runs(config)) * config.total_timesteps
@@ -472,12 +485,16 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
                              f"({RESULTS_FILENAME} exists); nothing to resume.")
         if not plan_path.exists():
             raise InputError(f"--resume {run_dir}: no {PLAN_FILENAME}; not a seed002 run.")
-        stored = json.loads(plan_path.read_text())
+        stored = _read_plan(plan_path)
+        check_resumable(run_dir)
         if stored.get("experiment") != KIND:
             raise InputError(f"--resume {run_dir}: a {stored.get('experiment')!r} run, "
                              f"not {KIND!r}.")
-        config = Seed002Config(**stored["config"])
-        rng_seed = int(stored["rng_seed"])
+        config = stored_config(Seed002Config, stored.get("config"), f"--resume {plan_path}")
+        rng_seed = stored.get("rng_seed")
+        if not isinstance(rng_seed, int) or isinstance(rng_seed, bool) or rng_seed < 0:
+            raise InputError(f"--resume {plan_path}: 'rng_seed' is {rng_seed!r}, not a "
+                             "seed; the run directory is damaged, start a new run.")
     else:
         write_json_exclusive(plan_path, {"experiment": KIND, "config": config.to_dict(),
                                          "rng_seed": int(rng_seed)})

@@ -31,8 +31,10 @@ from __future__ import annotations
 import json
 import logging
 import os
+import pickle
 import shutil
 import time
+import zipfile
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
@@ -43,6 +45,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
+from neurocoach._validate import InputError
 from neurocoach.experiments.seed002 import agents, models
 from neurocoach.experiments.seed002 import config as cfg
 from neurocoach.experiments.seed002.demos import attach_demonstrations
@@ -268,11 +271,18 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
     venv = agents.make_vec_env(spec.stage, spec.condition, n_envs, env_seed, eeg=eeg,
                                eeg_seed=eeg_seq, subproc=subproc)
     if ckpt is not None:
-        if settings.get("normalize"):
-            venv = VecNormalize.load(str(ckpt / "vecnormalize.pkl"), venv)
-        model = models.load_model(algo_class, ckpt / "model.zip", venv)
-        if off_policy and (ckpt / "replay_buffer.pkl").exists():
-            model.load_replay_buffer(ckpt / "replay_buffer.pkl")
+        try:  # sealed, so this user's own files; still, a truncated one is one line
+            if settings.get("normalize"):
+                venv = VecNormalize.load(str(ckpt / "vecnormalize.pkl"), venv)
+            model = models.load_model(algo_class, ckpt / "model.zip", venv)
+            if off_policy and (ckpt / "replay_buffer.pkl").exists():
+                model.load_replay_buffer(ckpt / "replay_buffer.pkl")
+        except (zipfile.BadZipFile, EOFError, OSError, KeyError, ValueError, AssertionError,
+                pickle.UnpicklingError) as err:
+            venv.close()
+            raise InputError(f"{ckpt}: the checkpoint cannot be loaded ({type(err).__name__}: "
+                             f"{str(err)[:80]}); delete {ckpt} to train {spec.run_id} "
+                             "again from its start.") from None
         logger.info("%s resumes at %d steps", spec.run_id, model.num_timesteps)
         advance(int(model.num_timesteps))
     else:

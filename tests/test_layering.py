@@ -39,7 +39,9 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "experiments.live": ("experiments.seed000", "experiments.seed001"),
     "experiments": ("experiments.decode", "experiments.seed000", "experiments.seed001",
                     "experiments.seed002", "experiments.live"),
-    "cli": ("experiments",),
+    # the live session's screens: a view over experiments.live
+    "ui": ("experiments.live",),
+    "cli": ("experiments", "ui"),
     "__main__": ("cli",),
     # the root package: its version and the light registration of the Gymnasium ids
     "": ("_version", "world"),

@@ -134,6 +134,17 @@ def _run(session, total: int) -> dict:
             raise
 
 
+def _start_ui(port: int):
+    """The operator page, served before the session starts; its address printed."""
+    from neurocoach.ui.server import UIServer
+
+    ui = UIServer(port=port)
+    url = ui.start()
+    console.print(f"operator page: {url}", soft_wrap=True)
+    console.print(f"participant's screen: {url}participant", soft_wrap=True)
+    return ui
+
+
 def _print_results(result: dict, run_dir: Path) -> None:
     from neurocoach.report.live_tables import summary_lines
 
@@ -157,6 +168,9 @@ def run(
                                        "runs/live-<time>); never overwritten."),
     resume: Optional[Path] = typer.Option(None, help="Continue the stopped session in this "
                                           "directory (its config and seed are kept)."),
+    ui_port: str = typer.Option("0", help="Port of the operator page on 127.0.0.1 (0: an "
+                                "open one, printed at the start)."),
+    no_ui: bool = typer.Option(False, "--no-ui", help="Serve no operator page."),
 ) -> None:
     """Run an online session against the lab's LSL streams; ends when it is complete."""
     from neurocoach.bci.live.config import load_lab_config
@@ -165,6 +179,8 @@ def run(
 
     check_option("--paradigm", paradigm, _PARADIGMS)
     check_option("--size", size, _SIZES)
+    port = parse_int("--ui-port", ui_port, min_value=0, max_value=65535)
+    ui = None if no_ui else _start_ui(port)  # before anything is written
     if resume is not None:
         if out is not None:
             raise InputError("give either --out (a new session) or --resume (a stopped "
@@ -180,6 +196,9 @@ def run(
         run_dir = rd.new_run_dir(out, "live", resumable=True)
         session = LiveSession(run_dir, lab, rng_seed)
     total = session.config.calibration_trials + session.config.online_trials
+    if ui is not None:
+        session.detailed_status = True  # the page's channels and traces in every snapshot
+        ui.session = session
     try:
         result = _run(session, total)
     except KeyboardInterrupt:
@@ -187,6 +206,9 @@ def run(
                       f"{run_dir / 'run.sqlite'}. Continue with: neurocoach live run "
                       f"--paradigm {session.config.paradigm} --resume {run_dir}")
         raise typer.Exit(130) from None
+    finally:
+        if ui is not None:
+            ui.stop()
     if result.get("stopped"):
         console.print(f"stopped at trial {result['trials']}; continue with: neurocoach live "
                       f"run --paradigm {session.config.paradigm} --resume {run_dir}")

@@ -82,14 +82,14 @@ def check_resumable(run_dir: Path, option: str = "--resume") -> None:
                                  "it, then resume.")
 
 
-def _finite(value: Any) -> Any:
+def finite_json(value: Any) -> Any:
     """Replace NaN and infinities (not JSON) by None, recursively."""
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
+        return {k: finite_json(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_finite(v) for v in value]
+        return [finite_json(v) for v in value]
     return value
 
 
@@ -109,7 +109,7 @@ def write_json_exclusive(path: Path, data: dict[str, Any]) -> None:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are for all to read
         with os.fdopen(fd, "w") as handle:
-            json.dump(_finite(data), handle, indent=2, sort_keys=True, allow_nan=False)
+            json.dump(finite_json(data), handle, indent=2, sort_keys=True, allow_nan=False)
             handle.write("\n")
             handle.flush()
             os.fsync(handle.fileno())

@@ -35,7 +35,8 @@ from neurocoach._validate import InputError, check_int
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["BasketsEnv", "BASKET_XY_M", "START_EXTENSION_M", "OBSERVATION_LOW",
+__all__ = ["BasketsEnv", "BASKET_RADIUS_M", "BASKET_XY_M", "START_EXTENSION_M",
+           "OBSERVATION_LOW",
            "OBSERVATION_HIGH", "basket_joints"]
 
 #: Basket centres (m), robot frame: x to the right, y straight ahead; (5, 2), left first.
@@ -47,7 +48,8 @@ START_EXTENSION_M = 0.25
 OBSERVATION_LOW = np.array([-np.pi / 2, 0.0], dtype=np.float32)
 #: Upper observation bounds: base angle (rad), extension (m).
 OBSERVATION_HIGH = np.array([np.pi / 2, 1.0], dtype=np.float32)
-_BASKET_RADIUS_M = 0.08
+#: Radius of a basket (m).
+BASKET_RADIUS_M = 0.08
 
 
 def basket_joints(basket: int) -> np.ndarray:
@@ -136,7 +138,7 @@ class BasketsEnv(gym.Env):
         ax.add_patch(Rectangle((-0.8, -0.2), 1.6, 1.2, color="#f2f2f2", zorder=0))
         for i, (x, y) in enumerate(BASKET_XY_M):
             hit = self._last_basket == i
-            ax.add_patch(Circle((x, y), _BASKET_RADIUS_M, facecolor="#d9a441" if hit else
+            ax.add_patch(Circle((x, y), BASKET_RADIUS_M, facecolor="#d9a441" if hit else
                                 "#8c6d3f", edgecolor="black", lw=1.5, zorder=1))
             ax.text(x, y - 0.13, str(i + 1), ha="center", va="top", fontsize=12)
         angle, ext = self._joints

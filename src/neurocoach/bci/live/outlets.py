@@ -1,6 +1,6 @@
 """What the loop publishes: decisions, protocol cues and the robot's moves, as LSL markers.
 
-Three string marker streams, each one JSON object (or one cue word) per sample, so that a
+Four string marker streams, each one JSON object (or one cue word) per sample, so that a
 lab's other software can react to the session:
 
 =========================  ==========================================================
@@ -14,6 +14,8 @@ stream (type ``Markers``)  one sample per
                            ``feedback/miss``, ``feedback/none``
 ``neurocoach-robot``       robot command: ``{"move": <target>, "trial": k}``, ``{"halt":
                            reason}``
+``neurocoach-screen``      cue the participant's screen drew, stamped when its frame
+                           showed it: ``{"id": k, "drawn": <cue or move>}``
 =========================  ==========================================================
 
 A ``suffix`` keeps a replay's streams apart from the lab's (``neurocoach-decisions-replay``).
@@ -28,8 +30,9 @@ __all__ = ["MarkerOutlet", "output_streams"]
 
 
 def output_streams(suffix: str = "") -> dict[str, str]:
-    """The three output stream names (with ``suffix``): role -> name."""
-    return {role: f"neurocoach-{role}{suffix}" for role in ("decisions", "cues", "robot")}
+    """The four output stream names (with ``suffix``): role -> name."""
+    return {role: f"neurocoach-{role}{suffix}"
+            for role in ("decisions", "cues", "robot", "screen")}
 
 
 class MarkerOutlet:

@@ -24,6 +24,7 @@ detectors (skops).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import sys
 import threading
@@ -56,6 +57,11 @@ _CLOCK_CHECK_PERIOD_S = 5.0
 _IDLE_SLEEP_S = 0.0005
 _FLUSH_S = 1.5  # the recorder's flush before the lab is told the end
 _BUFFER_S = 300.0  # seconds of EEG kept: a window waits at most this long
+
+
+#: What the operator page's timeline shows of each trial.
+_TIMELINE_KEYS = ("trial", "phase", "decision", "reward", "excluded", "reason", "latency_ms",
+                  "deadline_met")
 
 
 def _recording_name(part: int) -> str:
@@ -147,6 +153,9 @@ class LiveSession:
         self._watched = -1e9  # when status() was last asked for
         self.detailed_status = False  # channel quality and traces in every snapshot
         self._latencies: list[float] = []
+        self._screen_lock = threading.Lock()
+        self._screen_log: list[dict[str, Any]] = []  # what the participant's screen draws
+        self._screen_next_id = 0
         self.robot = None
         self.recordings: list[str] = []
         self.buffer_s = _BUFFER_S
@@ -211,7 +220,40 @@ class LiveSession:
 
     def cue(self, text: str, stamp_s: float | None = None) -> None:
         """Publish a protocol cue (stamped on the stream clock when given)."""
-        self._cues.push(text, timestamp=stamp_s)
+        stamp = self._cues.push(text, timestamp=stamp_s)
+        self._to_screen("cue", text, self.clock.to_local(stamp) if stamp_s is not None
+                        else stamp)
+
+    def _to_screen(self, kind: str, text: str, due_local_s: float) -> None:
+        """Log an event for the participant's screen (the page polls the log)."""
+        with self._screen_lock:
+            self._screen_log.append({"id": self._screen_next_id, "kind": kind, "text": text,
+                                     "due_local_s": due_local_s})
+            self._screen_next_id += 1
+            if len(self._screen_log) > 500:
+                del self._screen_log[:100]
+
+    def screen_events(self, after: int = -1) -> dict[str, Any]:
+        """The screen's events after id ``after``, each with ``due_in_ms`` from now."""
+        now = self.local_clock()
+        with self._screen_lock:
+            events = [dict(e) for e in self._screen_log if e["id"] > after]
+        for e in events:
+            e["due_in_ms"] = 1e3 * (e.pop("due_local_s") - now)
+        return {"paradigm": self.config.paradigm, "events": events,
+                "stopped": self.stop_event.is_set() or self.finished.is_set()}
+
+    def screen_drawn(self, event_id: int, text: str, delay_s: float = 0.0) -> float | None:
+        """Stamp a cue the participant's screen drew on ``neurocoach-screen``.
+
+        The stamp is when the page's frame showed it: the report's arrival on the local
+        clock less ``delay_s``, the page's own count from its frame to its report.
+        """
+        screen = getattr(self, "_screen", None)
+        if screen is None:
+            return None
+        return screen.push({"id": int(event_id), "drawn": text},
+                           timestamp=self.local_clock() - max(0.0, float(delay_s)))
 
     def exclude(self, record: TrialRecord, reason: str,
                 windows: dict[str, np.ndarray] | None = None) -> None:
@@ -276,7 +318,8 @@ class LiveSession:
         """Command the robot (through its safety gate) and tell the lab; False if refused."""
         ok = self.robot is not None and self.robot.move(target)
         if ok:
-            self._robot_out.push({"move": target, "trial": trial, "phase": phase})
+            stamp = self._robot_out.push({"move": target, "trial": trial, "phase": phase})
+            self._to_screen("move", str(target), stamp)
         else:
             self.fault("robot refused", f"move to {target!r} for trial {trial}",
                        "the robot is stopped or the heartbeat is stale: trial not run")
@@ -286,7 +329,8 @@ class LiveSession:
         """Halt the robot at once and end the session after the current loop turn."""
         if self.robot is not None:
             self.robot.stop(reason)
-            self._robot_out.push({"halt": reason})
+            stamp = self._robot_out.push({"halt": reason})
+            self._to_screen("halt", reason, stamp)
         self.stop_event.set()
 
     # ------------------------------------------------------------------ running
@@ -322,12 +366,14 @@ class LiveSession:
         self._decisions = MarkerOutlet(outs["decisions"])
         self._cues = MarkerOutlet(outs["cues"])
         self._robot_out = MarkerOutlet(outs["robot"])
+        self._screen = MarkerOutlet(outs["screen"])
         self.source = {role: {"name": i.info.name, "type": i.info.stype,
                               "source_id": i.info.source_id, "host": i.info.hostname,
                               "uid": i.info.uid, "sfreq_hz": float(i.info.sfreq),
                               "n_channels": int(i.info.n_channels)}
                        for role, i in self.inputs.items()}
         self.source["timing"] = {"speed": self.clock.speed}
+        self._protocol = dict(dataclasses.asdict(self.config.protocol), speed=self.clock.speed)
         self.source["outputs"] = outs
         if self.paradigm.needs_robot:
             from neurocoach.robot.safety import SafeRobot
@@ -378,7 +424,7 @@ class LiveSession:
                 # the recorder writes in chunks: give it the last trial's samples before
                 # the lab stops on "complete"
                 time.sleep(_FLUSH_S)
-            self._cues.push("complete")
+            self._to_screen("end", "complete", self._cues.push("complete"))
             self._decisions.push({"event": "complete"})
             time.sleep(0.2)  # and the completion markers
         finally:
@@ -483,10 +529,33 @@ class LiveSession:
 
     # ------------------------------------------------------------------ status
     def status(self) -> dict[str, Any]:
-        """The latest status snapshot (a copy), as ``GET /api/status`` answers."""
+        """The latest status snapshot (a copy, without traces), as ``GET /api/status``
+        answers."""
         self._watched = time.monotonic()
         with self._status_lock:
-            return dict(self._status)
+            snapshot = dict(self._status)
+        snapshot.pop("traces", None)
+        if snapshot:
+            now = self.local_clock()
+            with self._screen_lock:
+                recent = [dict(e) for e in self._screen_log[-12:]]
+            for e in recent:  # the protocol's windows as they pass, on the page's clock
+                e["ago_ms"] = 1e3 * (now - e.pop("due_local_s"))
+            snapshot["cues"] = recent
+            # the controls' effect at once, not at the loop's next snapshot (or never, once
+            # the loop has ended)
+            snapshot["paused"] = self.pause_event.is_set()
+            snapshot["stopped"] = self.stop_event.is_set()
+            snapshot["finished"] = self.finished.is_set()
+        return snapshot
+
+    def traces(self) -> dict[str, Any]:
+        """The last 2 s of every channel (``names``, ``rate_hz``, ``uv``, ``stream_time_s``),
+        as ``GET /api/traces`` answers."""
+        self._watched = time.monotonic()
+        with self._status_lock:
+            traces = self._status.get("traces") or {"names": [], "rate_hz": None, "uv": []}
+            return dict(traces, stream_time_s=self._status.get("stream_time_s"))
 
     def _publish_status(self) -> None:
         """Hand the status thread what it needs (cheap copies): the loop never waits."""
@@ -504,7 +573,10 @@ class LiveSession:
                            "deadline": 1e3 * self.config.protocol.deadline_s,
                            "recent": lat[-200:].tolist()},
             "faults": self.faults[-50:],
+            "trials": [{k: getattr(r, k) for k in _TIMELINE_KEYS}
+                       for r in self.records[-60:]],
             "learner": self._learner_summary,
+            "protocol": self._protocol,
             "paused": self.pause_event.is_set(),
             "stopped": self.stop_event.is_set(),
             "stream_time_s": self.buffer.last_stamp,

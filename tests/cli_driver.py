@@ -67,10 +67,13 @@ def _child(args: list[str], cwd: str, write_fd: int, entry: str) -> None:
 
 
 def run_rows(rows: list[list[str]], cwd: str, entry: str = "neurocoach") -> list[dict]:
+    import torch  # noqa: F401 (seed 002's resume imports it: once, not per row)
+
     import neurocoach.cli  # noqa: F401
     import neurocoach.experiments.decode.benchmark  # noqa: F401
     import neurocoach.experiments.live.session  # noqa: F401
     import neurocoach.experiments.seed000.study  # noqa: F401
+    import neurocoach.experiments.seed002.study  # noqa: F401
 
     results = []
     for args in rows:

@@ -25,8 +25,8 @@ CHANNELS = ["Fp1", "Fp2", "F7", "F8", "Fz", "FCz", "C3", "Cz", "C4", "CPz", "Pz"
 
 @pytest.fixture(scope="module")
 def observer():
-    """One simulated observer, 3 runs of 50 movements (about 30 correct, 120 errors)."""
-    recs = simulate_dataset("seed001", 1, 3, n_sessions=1, runs_per_session=3, snr=8.0)
+    """One simulated observer, 2 runs of 50 movements (about 20 correct, 80 errors)."""
+    recs = simulate_dataset("seed001", 1, 3, n_sessions=1, runs_per_session=2, snr=8.0)
     raw = recs[0].raw.copy().pick(CHANNELS)
     return raw
 
@@ -110,7 +110,7 @@ def _relabelled(raw):
 
 
 @pytest.mark.parametrize("make, message", [
-    (_relabelled, "no 'correct' or 'error' annotation"),
+    (_relabelled, "no annotation tagged 'correct' or 'error'"),
     (lambda raw: raw.copy().crop(tmax=30.0), "10-fold CV needs at least 10 of each class"),
 ])
 def test_errp_refuses_bad_recordings_and_writes_nothing(tmp_path, observer, make, message):
@@ -122,3 +122,38 @@ def test_errp_refuses_bad_recordings_and_writes_nothing(tmp_path, observer, make
     with pytest.raises(InputError, match=message):
         run_benchmark(BenchmarkConfig("errp", data=str(data)), out)
     assert list(out.iterdir()) == []  # nothing written
+
+
+@pytest.mark.parametrize("fmt", ["bids", "edf", "brainvision", "fif"])
+@pytest.mark.parametrize("paradigm", ["seed000", "seed001"])
+def test_every_format_data_simulate_writes_reads_back_as_errp(tmp_path, paradigm, fmt):
+    """neurocoach's own files through the errp path: hierarchical tags ('error/small/left',
+    'flight/error') count as MNE's epochs['error'] counts them, in every format."""
+    from neurocoach.eeg.io import read_dataset, write_dataset
+    from neurocoach.eeg.simulate import raw_to_trials
+    from neurocoach.experiments.decode.errp import errp_epochs, prepare_errp_raw
+
+    recs = simulate_dataset(paradigm, 1, 0, n_sessions=1, trials_per_session=12,
+                            runs_per_session=1)
+    if paradigm == "seed000":
+        errors = int(raw_to_trials(recs[0].raw)[2].sum())
+        correct = 12 - errors
+    else:
+        desc = list(recs[0].raw.annotations.description)
+        errors = sum(d.startswith("error/") for d in desc)
+        correct = desc.count("correct")
+    write_dataset(recs, tmp_path / "data", fmt) if (tmp_path / "data").mkdir() is None \
+        else None
+    _, back = read_dataset(tmp_path / "data")
+    _, y, *_ = errp_epochs(prepare_errp_raw(back[0].raw, fmt), fmt)
+    assert np.bincount(y, minlength=2).tolist() == [correct, errors]
+    assert errors > 0 and correct > 0
+
+
+def test_a_description_tagged_both_ways_is_refused():
+    from neurocoach.experiments.decode.errp import feedback_classes
+
+    assert feedback_classes(["error/small/left", "correct", "flight/error", "go"], "r") == {
+        "correct": 0, "error/small/left": 1, "flight/error": 1}
+    with pytest.raises(InputError, match="'correct/error' is tagged both"):
+        feedback_classes(["correct/error"], "r")

@@ -4,7 +4,8 @@ Debian's chromium, headless, driven through chromedriver by Selenium, loads the 
 a live session against a virtual lab (its own process). The tests read what the page
 shows and compare it with ``/api/status``; they close the browser and kill the page's
 server mid-session and compare the session's decisions with a run without a page.
-Skipped where chromium or chromedriver is not installed (``.ci/run`` installs both).
+Skipped where chromium or chromedriver is not installed; ``.ci/run`` installs both and
+sets ``NEUROCOACH_REQUIRE_BROWSER``, which turns the skip into a failure.
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ from neurocoach.ui.server import UIServer
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 DRIVER = shutil.which("chromedriver")
+if os.environ.get("NEUROCOACH_REQUIRE_BROWSER") and not (CHROMIUM and DRIVER):
+    raise RuntimeError("NEUROCOACH_REQUIRE_BROWSER is set but chromium or chromedriver is "
+                       "missing: apt-get install chromium chromium-driver")
 needs_browser = pytest.mark.skipif(not (CHROMIUM and DRIVER),
                                    reason="Debian's chromium and chromium-driver are needed")
 SPEED = 4.0
@@ -215,7 +219,9 @@ def test_closing_the_browser_and_killing_the_server_change_no_decision(watched, 
     assert not seen["server_alive"]
     assert seen["trial_at_close"] < len(run.session.records), "the session ended first"
     assert run.result and not run.result.get("stopped")
-    plain = run_live(tmp_path / "plain", "seed001", speed=SPEED, online=ONLINE)
+    # the same session without a page (faster: the virtual lab's data do not depend on
+    # its pace, and no page loads the cores)
+    plain = run_live(tmp_path / "plain", "seed001", speed=6.0, online=ONLINE)
     ours = [(t["trial"], t["decision"], t["excluded"]) for t in run.result["trials"]]
     theirs = [(t["trial"], t["decision"], t["excluded"]) for t in plain.result["trials"]]
     assert ours == theirs

@@ -56,7 +56,8 @@ from neurocoach.experiments.decode.rows import (
 )
 from neurocoach.report.decode_figures import errp_grand_average
 
-__all__ = ["ERRP_LABELS", "EPOCH_S", "prepare_errp_raw", "errp_epochs", "run_errp"]
+__all__ = ["ERRP_LABELS", "EPOCH_S", "feedback_classes", "prepare_errp_raw", "errp_epochs",
+           "run_errp"]
 
 logger = logging.getLogger(__name__)
 
@@ -73,6 +74,25 @@ affordable; MNE's fastica)."""
 _FRONTAL = ("Fp1", "Fp2", "F7", "F8", "AF7", "AF8")
 
 
+def feedback_classes(descriptions, source: str) -> dict[str, int]:
+    """Each annotation description that names one class, and its class (1 = error).
+
+    Descriptions are read as MNE reads event names: ``/``-separated tags in any order,
+    so ``'error'`` selects ``'error/small/left'`` (seed 001's files) and
+    ``'flight/error'`` (seed 000's), as ``epochs['error']`` would. A description with
+    both tags is refused; one with neither is not a feedback event.
+    """
+    out = {}
+    for desc in sorted(set(map(str, descriptions))):
+        tags = set(desc.split("/")) & set(ERRP_LABELS)
+        if len(tags) == 2:
+            raise InputError(f"{source}: the annotation {desc!r} is tagged both 'correct' "
+                             "and 'error'; relabel it with one of them.")
+        if tags:
+            out[desc] = ERRP_LABELS[tags.pop()]
+    return out
+
+
 def prepare_errp_raw(raw, source: str):
     """Fixed preprocessing of one recording; returns a filtered copy (EEG + EOG).
 
@@ -85,10 +105,11 @@ def prepare_errp_raw(raw, source: str):
     """
     import mne
 
-    present = set(raw.annotations.description)
-    if not present & set(ERRP_LABELS):
-        raise InputError(f"{source}: no 'correct' or 'error' annotation (found "
-                         f"{sorted(present)[:6]}); label each feedback event with one.")
+    if not feedback_classes(raw.annotations.description, source):
+        present = sorted(set(raw.annotations.description))
+        raise InputError(f"{source}: no annotation tagged 'correct' or 'error' (found "
+                         f"{present[:6]}); label each feedback event with one (a tag of an "
+                         "MNE event name such as 'error/small' counts).")
     raw = raw.copy().pick(mne.pick_types(raw.info, eeg=True, eog=True))
     line = raw.info.get("line_freq") or 50.0
     if raw.info["sfreq"] > 2 * line + 10:
@@ -121,8 +142,10 @@ def errp_epochs(raw, source: str) -> tuple[np.ndarray, np.ndarray, list[str], in
     """
     import mne
 
-    present = {k: v + 1 for k, v in ERRP_LABELS.items() if k in raw.annotations.description}
-    events, _ = mne.events_from_annotations(raw, event_id=present, verbose="error")
+    classes = feedback_classes(raw.annotations.description, source)
+    codes = {desc: label + 1 for desc, label in classes.items()}
+    events, _ = mne.events_from_annotations(raw, event_id=codes, verbose="error")
+    present = {k: v + 1 for k, v in ERRP_LABELS.items() if v in classes.values()}
     epochs = mne.Epochs(raw, events, present, tmin=EPOCH_S[0],
                         tmax=EPOCH_S[1] - 1.0 / raw.info["sfreq"], baseline=None,
                         picks=["eeg", "eog"], preload=True, reject_by_annotation=False,

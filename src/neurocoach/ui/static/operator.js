@@ -48,19 +48,26 @@ function drawTraces(t) {
 function drawHistogram(lat) {
   const [ctx, w, h] = sized($("histogram"));
   const values = lat.recent || [], deadline = lat.deadline;
-  const top = Math.max(deadline * 1.1, ...values, 1);
+  // the latencies' own range; the deadline drawn where it falls, or named off scale
+  const top = Math.max(1, ...values.map((v) => v * 1.25), deadline <= 4 * Math.max(1, ...values)
+    ? deadline * 1.1 : 0);
   const bins = 40, counts = new Array(bins).fill(0);
   for (const v of values) counts[Math.min(bins - 1, Math.floor(v / top * bins))]++;
   const peak = Math.max(1, ...counts), bw = (w - 20) / bins;
   ctx.fillStyle = "#58a6ff";
   counts.forEach((k, i) => { const bh = (h - 18) * k / peak;
                              ctx.fillRect(10 + i * bw, h - 14 - bh, bw - 1, bh); });
-  const xd = 10 + (w - 20) * deadline / top;
-  ctx.strokeStyle = "#f85149"; ctx.beginPath(); ctx.moveTo(xd, 0); ctx.lineTo(xd, h - 14);
-  ctx.stroke();
   ctx.fillStyle = "#8b949e"; ctx.font = "10px system-ui";
-  ctx.fillText("0", 8, h - 2); ctx.fillText(`${top.toFixed(0)} ms`, w - 44, h - 2);
-  ctx.fillStyle = "#f85149"; ctx.fillText("deadline", Math.min(xd + 3, w - 50), 10);
+  ctx.fillText("0", 8, h - 2); ctx.fillText(`${top.toFixed(1)} ms`, w - 48, h - 2);
+  ctx.fillStyle = "#f85149";
+  if (deadline <= top) {
+    const xd = 10 + (w - 20) * deadline / top;
+    ctx.strokeStyle = "#f85149"; ctx.beginPath(); ctx.moveTo(xd, 0); ctx.lineTo(xd, h - 14);
+    ctx.stroke();
+    ctx.fillText("deadline", Math.min(xd + 3, w - 50), 10);
+  } else {
+    ctx.fillText(`deadline ${deadline.toFixed(0)} ms, off scale →`, w - 150, 10);
+  }
 }
 
 function protocolWindows(s) {
@@ -140,7 +147,8 @@ function drawLearner(learner) {
     ctx.fillStyle = "#e6e9ec";
     ctx.fillText(`basket ${b + 1}`, 10 + b * bw + 8, h - 16);
     ctx.fillStyle = "#8b949e";
-    ctx.fillText(`${learner.moves[b]} moves`, 10 + b * bw + 8, h - 3);
+    const moves = learner.moves[b];
+    ctx.fillText(`${moves} move${moves === 1 ? "" : "s"}`, 10 + b * bw + 8, h - 3);
   }
   note.textContent = learner.committed_basket === undefined || learner.committed_basket === null
     ? "no basket committed yet" : `committed to basket ${learner.committed_basket + 1}`;

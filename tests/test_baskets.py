@@ -73,3 +73,21 @@ def test_bad_input_is_refused():
         BasketsEnv(render_mode="human")
     with pytest.raises(RuntimeError):
         BasketsEnv().step(0)
+
+
+def test_the_ids_register_on_import_neurocoach_and_import_nothing_heavy():
+    """As gymnasium_robotics's do: ``import neurocoach`` is enough for ``gymnasium.make``,
+    and no environment module (nor MuJoCo) is imported until one is made."""
+    import subprocess
+    import sys
+
+    code = ("import sys, gymnasium, neurocoach\n"
+            "ids = sorted(k for k in gymnasium.registry if k.startswith('neurocoach/'))\n"
+            "heavy = [m for m in ('mujoco', 'neurocoach.world.baskets',\n"
+            "                     'neurocoach.world.precision_ball.env') if m in sys.modules]\n"
+            "env = gymnasium.make('neurocoach/Baskets-v0')\n"
+            "old = gymnasium.make('neurocoach.world:neurocoach/Baskets-v0')\n"
+            "print(len(ids), heavy, type(env.unwrapped).__name__, type(old.unwrapped).__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True).stdout.split()
+    assert out == ["7", "[]", "BasketsEnv", "BasketsEnv"]

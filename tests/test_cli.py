@@ -87,3 +87,11 @@ def test_out_and_resume_together_are_refused(tmp_path):
     assert_one_line_error(
         neurocoach("demo", "--out", str(tmp_path / "a"), "--resume", str(tmp_path)),
         "--out", "--resume")
+
+
+def test_version_prints_the_package_s_version(capsys):
+    from neurocoach import __version__
+    from neurocoach.cli import main
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"neurocoach {__version__}"

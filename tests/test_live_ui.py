@@ -228,6 +228,15 @@ def test_closing_the_browser_and_killing_the_server_change_no_decision(watched, 
     published = [m for m in run.listener.messages if "trial" in m]
     assert [m["decision"] for m in published] == [t[1] for t in ours]
 
+    def recorded(run_dir, suffix):  # the decision stream as the recording holds it
+        streams = {s["info"]["name"][0]: s for s in load_recording(run_dir / "recording.xdf")}
+        rows = [json.loads(v[0]) for v in streams[f"neurocoach-decisions{suffix}"][
+            "time_series"]]
+        return [(r["trial"], r["decision"], r["excluded"], r["reason"]) for r in rows
+                if "trial" in r]
+
+    assert recorded(run.run_dir, run.suffix) == recorded(plain.run_dir, plain.suffix)
+
 
 @needs_browser
 def test_seed000_s_cues_are_drawn_stamped_and_stop_ends_the_session(tmp_path):

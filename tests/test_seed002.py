@@ -435,3 +435,15 @@ def test_a_sealed_checkpoint_that_does_not_load_is_one_line(tmp_path):
     (ckpt / STATE_FILE).write_text(json.dumps(state))
     with pytest.raises(InputError, match="the checkpoint cannot be loaded .*delete"):
         train_run(spec, tmp_path / spec.run_id, **kwargs)
+
+
+def test_the_progress_of_a_run_ends_at_its_total(tmp_path):
+    """Two envs step in pairs past an odd total: the progress told stops at the total."""
+    spec = RunSpec("ddpg", 1, "default:0.1", 0)
+    settings = dict(cfg.algorithm_settings("ddpg", "small"), net_arch=[16, 16])
+    told = []
+    result = train_run(spec, tmp_path / spec.run_id, algo_class="BaselinesDDPG", her=False,
+                       settings=settings, rng_seed=0, total_timesteps=161, eval_freq=160,
+                       n_eval_episodes=1, n_final_episodes=1, checkpoint_freq=1000,
+                       advance=told.append)
+    assert result["timesteps"] > 161 and sum(told) == 161

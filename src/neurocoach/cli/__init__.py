@@ -51,8 +51,19 @@ def _add_subcommands() -> None:
                   help="The Jaco arm in MuJoCo: seed 000's robot test (Table V, Fig. 7).")
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from neurocoach import __version__
+
+        typer.echo(f"neurocoach {__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                 help="Print neurocoach's version and exit."),
+) -> None:
     """Teach a robot arm a ball game from human brain signals, then let it coach."""
 
 

@@ -204,6 +204,20 @@ def _find_checkpoint(run_dir: Path) -> Path | None:
     return None
 
 
+def _capped(advance: Callable[[int], None], total: int) -> Callable[[int], None]:
+    """``advance`` told of at most ``total`` transitions in all: SB3 finishes its last
+    rollout past ``total_timesteps``, and a progress bar should end at its total."""
+    told = [0]
+
+    def capped(n: int) -> None:
+        k = min(int(n), total - told[0])
+        if k > 0:
+            told[0] += k
+            advance(k)
+
+    return capped
+
+
 def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
               settings: dict[str, Any], total_timesteps: int, rng_seed: int,
               eval_freq: int, n_eval_episodes: int, n_final_episodes: int,
@@ -239,6 +253,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         interruption plus the time after it), ``resumed_from``.
     """
     run_dir = Path(run_dir)
+    advance = _capped(advance, int(total_timesteps))
     done = run_dir / RESULT_FILE
     if done.exists():
         advance(total_timesteps)

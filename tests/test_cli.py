@@ -95,3 +95,26 @@ def test_version_prints_the_package_s_version(capsys):
 
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"neurocoach {__version__}"
+
+
+def test_ctrl_c_says_what_was_kept_and_how_to_resume(tmp_path):
+    """SIGINT (Ctrl-C) mid-run: exit 130 and the exact --resume command."""
+    import signal
+    import time
+
+    run = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "neurocoach", "demo", "--out", str(run)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not (run / "run.sqlite").exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err[-2000:]
+    assert err.strip().splitlines()[-1] == (
+        f"neurocoach: interrupted; everything committed so far is in {run}. Continue with: "
+        f"neurocoach demo --resume {run}")

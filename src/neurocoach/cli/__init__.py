@@ -109,6 +109,27 @@ def demo(
 _add_subcommands()
 
 
+#: Commands that continue a stopped run with ``--resume DIR``.
+_RESUMABLE = (("demo",), ("experiment", "seed002"), ("live", "run"))
+
+
+def _interrupted(args: list[str]) -> str:
+    """What an interrupted command says: what was kept, and how to go on."""
+    from neurocoach.store import run_dir as rd
+
+    run = rd.last_created
+    if "--resume" in args[:-1]:
+        run = Path(args[args.index("--resume") + 1])
+    if run is None:
+        return "neurocoach: interrupted before anything was written."
+    command = next((c for c in _RESUMABLE if tuple(args[:len(c)]) == c), None)
+    if command is None:
+        return (f"neurocoach: interrupted; {run} holds a partial run that this command "
+                "cannot resume: delete it and run the command again.")
+    return (f"neurocoach: interrupted; everything committed so far is in {run}. Continue "
+            f"with: neurocoach {' '.join(command)} --resume {run}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the command, turning bad input into one line and exit status 2."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -124,9 +145,9 @@ def main(argv: list[str] | None = None) -> int:
               "continue with --resume (a damaged store is refused: start anew with --out).",
               file=sys.stderr)
         return 2
-    except typer.Abort:
-        print("neurocoach: aborted", file=sys.stderr)
-        return 1
+    except (typer.Abort, KeyboardInterrupt):  # Ctrl-C outside typer's own handling
+        print(_interrupted(list(sys.argv[1:] if argv is None else argv)), file=sys.stderr)
+        return 130
     except typer.TyperException as err:  # typer's usage errors: unknown option, bad type
         if type(err).__name__ == "NoArgsIsHelpError":
             print(err.format_message())
@@ -134,6 +155,9 @@ def main(argv: list[str] | None = None) -> int:
         message = " ".join(err.format_message().split())
         print(f"neurocoach: error: {message}", file=sys.stderr)
         return 2
+    args = list(sys.argv[1:] if argv is None else argv)
+    if result == 130 and args[:1] != ["live"]:  # typer's Exit(130) for Ctrl-C; live says its own
+        print(_interrupted(args), file=sys.stderr)
     return result if isinstance(result, int) else 0
 
 

@@ -62,7 +62,14 @@ def new_run_dir(out: Path | None, prefix: str, *, resumable: bool = False) -> Pa
     except OSError as err:  # a read-only file system, a full disk, a race
         raise InputError(f"--out {out} cannot be created ({err.strerror or err}); choose "
                          "another directory.") from None
+    global last_created
+    last_created = out
     return out
+
+
+#: The run directory :func:`new_run_dir` made last in this process (what an interrupted
+#: command names in its last words).
+last_created: Path | None = None
 
 
 def check_resumable(run_dir: Path, option: str = "--resume") -> None:

@@ -118,3 +118,15 @@ def test_ctrl_c_says_what_was_kept_and_how_to_resume(tmp_path):
     assert err.strip().splitlines()[-1] == (
         f"neurocoach: interrupted; everything committed so far is in {run}. Continue with: "
         f"neurocoach demo --resume {run}")
+
+
+def test_help_shows_the_real_type_of_text_parsed_options(capsys, monkeypatch):
+    from neurocoach.cli import main
+
+    monkeypatch.setenv("COLUMNS", "80")
+    main(["live", "run", "--help"])
+    lines = capsys.readouterr().out.splitlines()
+    shown = {name: next(line for line in lines if f"--{name} " in line)
+             for name in ("seed", "trials", "ui-port", "paradigm")}
+    assert "<int>" in shown["seed"] and "<int>" in shown["trials"]
+    assert "<int>" in shown["ui-port"] and "<str>" in shown["paradigm"]

@@ -130,10 +130,31 @@ def _interrupted(args: list[str]) -> str:
             f"with: neurocoach {' '.join(command)} --resume {run}")
 
 
+#: What ``--help`` shows for options parsed from text (so that a bad value is one line of
+#: ours, not typer's): their real kind.
+_REAL_TYPES = {"int": ("seed", "trials", "runs", "ui_port", "subjects", "steps", "sessions",
+                        "n_seeds", "deep_runs"),
+               "float": ("speed",),
+               "comma-separated list": ("algos", "stages", "learners", "eeg_accuracies",
+                                        "conditions", "channels")}
+
+
+def _show_real_types(command) -> None:
+    """Show every text-parsed option's real kind of value in ``--help`` (``<int>``)."""
+    kinds = {name: kind for kind, names in _REAL_TYPES.items() for name in names}
+    for param in getattr(command, "params", []):
+        if hasattr(param, "display_type_rich") and param.name in kinds:
+            shown = f"<{kinds[param.name]}>"
+            param.display_type_rich = lambda ctx, shown=shown: shown  # typer's help column
+    for sub in getattr(command, "commands", {}).values():
+        _show_real_types(sub)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the command, turning bad input into one line and exit status 2."""
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     command = typer.main.get_command(app)
+    _show_real_types(command)
     try:
         result = command.main(args=argv, prog_name="neurocoach", standalone_mode=False)
     except InputError as err:

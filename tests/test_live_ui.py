@@ -21,8 +21,9 @@ import uuid
 import numpy as np
 import pytest
 
-from live_helpers import DecisionListener, lab_config, run_live, start_lab
+from live_helpers import DecisionListener, lab_config, start_lab
 from neurocoach.bci.live.recording import load_recording
+from neurocoach.experiments.live.replay import replay_session
 from neurocoach.experiments.live.session import LiveSession
 from neurocoach.ui.server import UIServer
 
@@ -215,27 +216,34 @@ def test_each_drawn_move_is_stamped_on_the_screen_stream(watched):
 
 @needs_browser
 def test_closing_the_browser_and_killing_the_server_change_no_decision(watched, tmp_path):
+    """The session runs on after its browser quits and its server dies, to its end, and a
+    session without a page (the replay: the same loop, no UI, over the same recorded
+    streams) decides every trial as it did; the decision stream and the recording hold
+    those decisions.
+
+    Two live runs of the virtual lab are not compared with each other: the lab draws each
+    trial's background EEG where the command finds its stream, so the wall-clock timing
+    of two runs gives a near-threshold epoch other noise (seen here: one trial of 32
+    decided otherwise in two of four such pairs, with a page or without)."""
     run, seen = watched
     assert not seen["server_alive"]
     assert seen["trial_at_close"] < len(run.session.records), "the session ended first"
     assert run.result and not run.result.get("stopped")
-    # the same session without a page (faster: the virtual lab's data do not depend on
-    # its pace, and no page loads the cores)
-    plain = run_live(tmp_path / "plain", "seed001", speed=6.0, online=ONLINE)
+    out = tmp_path / "replay"
+    out.mkdir()
+    plain = replay_session(run.run_dir, out, speed=20.0)
     ours = [(t["trial"], t["decision"], t["excluded"]) for t in run.result["trials"]]
-    theirs = [(t["trial"], t["decision"], t["excluded"]) for t in plain.result["trials"]]
-    assert ours == theirs
+    theirs = [(t["trial"], t["decision"], t["excluded"]) for t in plain["trials"]]
+    assert ours == theirs and plain["same_decisions"] is True
     published = [m for m in run.listener.messages if "trial" in m]
     assert [m["decision"] for m in published] == [t[1] for t in ours]
 
-    def recorded(run_dir, suffix):  # the decision stream as the recording holds it
+    def recorded(run_dir, name):  # the decision stream as the recording holds it
         streams = {s["info"]["name"][0]: s for s in load_recording(run_dir / "recording.xdf")}
-        rows = [json.loads(v[0]) for v in streams[f"neurocoach-decisions{suffix}"][
-            "time_series"]]
-        return [(r["trial"], r["decision"], r["excluded"], r["reason"]) for r in rows
-                if "trial" in r]
+        rows = [json.loads(v[0]) for v in streams[name]["time_series"]]
+        return [(r["trial"], r["decision"], r["excluded"]) for r in rows if "trial" in r]
 
-    assert recorded(run.run_dir, run.suffix) == recorded(plain.run_dir, plain.suffix)
+    assert recorded(run.run_dir, f"neurocoach-decisions{run.suffix}") == ours
 
 
 @needs_browser
@@ -291,4 +299,7 @@ def test_seed000_s_cues_are_drawn_stamped_and_stop_ends_the_session(tmp_path):
     # those drawn before the operator's window opened (a new window's start-up on two
     # busy cores may hold a frame back)
     alone = np.array(delays[: len(drawn) - 1])
-    assert alone.size >= 3 and np.all((alone >= -0.005) & (alone < 0.25)), np.round(alone, 3)
+    assert alone.size >= 3, alone
+    # drawn on time: the page aligns to the session's clock by half its poll's round trip
+    assert np.all((alone >= -0.05) & (alone < 0.25)), np.round(alone, 3)
+    assert np.median(np.abs(alone)) < 0.05, np.round(alone, 3)

@@ -136,7 +136,8 @@ async function poll() {
           if (paradigm === "seed001") scene = await (await fetch("/api/scene")).json();
           draw();
         }
-        const elapsed = performance.now() - asked, first = after < 0;
+        // due_in_ms was counted when the server answered: about half the round trip ago
+        const elapsed = (performance.now() - asked) / 2, first = after < 0;
         for (const event of data.events) {
           after = Math.max(after, event.id);
           // opened mid-session: what was due before the page came is not drawn late

@@ -23,3 +23,18 @@ def test_jaco_arm_from_dm_control_has_six_revolute_joints():
     data = mujoco.MjData(model)
     mujoco.mj_step(model, data)
     assert np.all(np.isfinite(data.qpos))
+
+
+def test_the_assets_are_found_without_importing_their_packages():
+    """gymnasium_robotics warns about AdroitHand on every import: its Fetch files are
+    found through the import system's spec, not by importing it (nor dm_control)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, warnings\nwarnings.simplefilter('always')\n"
+            "from neurocoach.world import assets\n"
+            "assert assets.fetch_slide_xml().is_file() and assets.jaco_arm_xml().is_file()\n"
+            "print(sorted(m for m in ('gymnasium_robotics', 'dm_control') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)
+    assert done.stdout.strip() == "[]" and "AdroitHand" not in done.stderr

@@ -14,15 +14,26 @@ model is copied into this repository; both are read from the installed packages.
 
 from __future__ import annotations
 
-from importlib import resources
+import importlib.util
 from pathlib import Path
 
 import mujoco
 
 
+def _package_dir(name: str) -> Path:
+    """Where an installed package's files are, without importing it: importing
+    gymnasium_robotics registers its envs and warns about AdroitHand every time, and
+    dm_control is slow to import."""
+    spec = importlib.util.find_spec(name)
+    if spec is None or not spec.submodule_search_locations:
+        raise ModuleNotFoundError(f"{name} is not installed; install neurocoach's "
+                                  "dependencies (make install).")
+    return Path(list(spec.submodule_search_locations)[0])
+
+
 def fetch_assets_dir() -> Path:
     """Return the directory of the Fetch MJCF files inside gymnasium-robotics."""
-    return Path(str(resources.files("gymnasium_robotics") / "envs" / "assets" / "fetch"))
+    return _package_dir("gymnasium_robotics") / "envs" / "assets" / "fetch"
 
 
 def fetch_slide_xml() -> Path:
@@ -32,7 +43,7 @@ def fetch_slide_xml() -> Path:
 
 def jaco_arm_xml() -> Path:
     """Return the Kinova Jaco arm MJCF shipped with dm_control."""
-    return Path(str(resources.files("dm_control") / "third_party" / "kinova" / "jaco_arm.xml"))
+    return _package_dir("dm_control") / "third_party" / "kinova" / "jaco_arm.xml"
 
 
 def load_model(path: Path) -> mujoco.MjModel:

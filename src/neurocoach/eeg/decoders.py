@@ -19,7 +19,11 @@ name               estimator
 ``naive_bayes``    :class:`~sklearn.naive_bayes.GaussianNB`
 ``svm_linear``     :class:`~sklearn.svm.SVC` linear kernel
 ``svm_rbf``        SVC, ``exp(-|x-x'|^2 / (2 sigma^2))``, i.e. ``gamma = 1 / (2 sigma^2)``
-``svm_poly``       SVC, ``(x.x' + 1)^d``, i.e. ``gamma=1, coef0=1, degree=d``
+``svm_poly``       SVC, ``(x.x' + 1)^d``, i.e. ``gamma=1, coef0=1, degree=d``: the kernel as
+                   seed 000 writes it, in the Table II/III benchmark; the loop's ErrP
+                   detector (:func:`~neurocoach.eeg.detectors.make_errp_detector`) scales
+                   it, ``(x.x' / n_features + 1)^d`` on standardised features, and its
+                   tables say ``poly SVM (g 1/n)``
 ``adaboost_ft``    AdaBoost (SAMME) over :class:`FunctionalTree` (seed 001)
 ``logreg``         :class:`~sklearn.linear_model.LogisticRegression`
 =================  ===========================================================================

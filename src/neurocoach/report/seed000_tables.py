@@ -20,7 +20,7 @@ def detector_table(results: dict[str, Any]) -> Table:
         table.add_column(col, justify="right" if col != "detector" else "left")
     labels = {
         ("paper", "erd"): "paper ERD/ERS: db4 energy % + RBF SVM",
-        ("paper", "errp"): "paper ErrP: AAR(7) 8-30 Hz + poly SVM",
+        ("paper", "errp"): "paper ErrP: AAR(7) 8-30 Hz + poly SVM (g 1/n)",
         ("ours", "erd"): "ours ERD/ERS: db4 log energy + RBF SVM",
         ("ours", "errp"): "ours ErrP: 1-10 Hz waveform + shrinkage LDA",
     }

@@ -168,6 +168,8 @@ def _run_seed000(recordings, size: str, rng: np.random.Generator, out: Path,
         y = labels[detector]
         for clf in ("lda", "qda", "ff_bpnn", "cf_bpnn", "naive_bayes", "svm"):
             name, kw = seed_svm[detector] if clf == "svm" else (clf, {})
+            # the seed's kernels as written: svm_poly is (x.x' + 1)^3, gamma 1 (the loop's
+            # ErrP detector scales it: gamma 1/n_features, "poly SVM (g 1/n)")
             rows.append(cv_row(detector, feature, name if clf != "svm" else f"{name} (seed's)",
                                 make_classifier(name, **kw), F, y, rng, n_splits=5,
                                 source="seed000 Table II pair"))

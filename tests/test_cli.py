@@ -103,8 +103,10 @@ def test_ctrl_c_says_what_was_kept_and_how_to_resume(tmp_path):
     import time
 
     run = tmp_path / "run"
+    # a suite started in the background (nohup, CI) ignores SIGINT, and so would the child
     proc = subprocess.Popen([sys.executable, "-m", "neurocoach", "demo", "--out", str(run)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while not (run / "run.sqlite").exists() and time.monotonic() < deadline:

@@ -132,3 +132,26 @@ def test_help_shows_the_real_type_of_text_parsed_options(capsys, monkeypatch):
              for name in ("seed", "trials", "ui-port", "paradigm")}
     assert "<int>" in shown["seed"] and "<int>" in shown["trials"]
     assert "<int>" in shown["ui-port"] and "<str>" in shown["paradigm"]
+
+
+def test_the_cli_s_early_choices_are_the_library_s():
+    """The choices the CLI checks before its heavy imports are the library's own."""
+    from neurocoach.cli import DEMO_SIZES
+    from neurocoach.cli.eeg import SIMULATE_FORMATS, SIMULATE_PARADIGMS
+    from neurocoach.eeg.io.dataset import FORMATS, PARADIGMS
+    from neurocoach.experiments.seed000.study import SIZES
+
+    assert DEMO_SIZES == SIZES
+    assert (SIMULATE_PARADIGMS, SIMULATE_FORMATS) == (PARADIGMS, FORMATS)
+
+
+@pytest.mark.parametrize("args", [["demo", "--seed", "x"], ["live", "run", "--paradigm",
+                                                            "seed001", "--seed", "x"],
+                                  ["data", "simulate", "--paradigm", "seed9", "--out", "x"]])
+def test_a_bad_value_is_told_before_the_heavy_imports(args):
+    code = ("import sys\nfrom neurocoach.cli import main\ncode = main(sys.argv[1:])\n"
+            "heavy = [m for m in ('mne', 'sklearn', 'torch', 'mujoco') if m in sys.modules]\n"
+            "print(code, heavy)")
+    done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
+                          text=True, timeout=120)
+    assert done.stdout.strip() == "2 []", (done.stdout, done.stderr[-1000:])

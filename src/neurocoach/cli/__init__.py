@@ -68,6 +68,11 @@ def _root(
 
 
 
+#: ``demo --size``'s choices (``experiments.seed000.study.SIZES``; a test keeps them equal),
+#: here so that a wrong value is told before the study is imported.
+DEMO_SIZES = ("small", "paper")
+
+
 @app.command()
 def demo(
     size: str = typer.Option("small", help="small (minutes on 2 cores) or paper "
@@ -79,17 +84,19 @@ def demo(
         None, help="Continue the stopped run in this directory (its size and seed are kept)."),
 ) -> None:
     """Run seed 000's closed loop on simulated experts, EEG and physics."""
+    if resume is not None:  # the checks before the heavy imports
+        if out is not None:
+            raise InputError("give either --out (a new run) or --resume (a stopped run), not both.")
+    else:
+        check_option("--size", size, DEMO_SIZES)
+        rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
     from neurocoach.experiments.seed000 import study as seed000
     from neurocoach.report.seed000_tables import all_tables
     from neurocoach.store import run_dir as rd
 
     if resume is not None:
-        if out is not None:
-            raise InputError("give either --out (a new run) or --resume (a stopped run), not both.")
         run_dir, config, rng_seed = resume, None, 0
     else:
-        check_option("--size", size, seed000.SIZES)
-        rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
         config = seed000.Seed000Config.preset(size)
         run_dir = rd.new_run_dir(out, "seed000", resumable=True)
     columns = (TextColumn("[bold]seed 000 loop"), BarColumn(), MofNCompleteColumn(),

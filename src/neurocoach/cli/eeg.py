@@ -18,7 +18,12 @@ from neurocoach._validate import InputError, check_option, parse_int
 from neurocoach.cli._options import as_options
 from neurocoach.report.decode_tables import table_lines
 
-__all__ = ["data_app", "decode_app"]
+__all__ = ["SIMULATE_FORMATS", "SIMULATE_PARADIGMS", "data_app", "decode_app"]
+
+#: ``data simulate``'s choices (``eeg.io.dataset.PARADIGMS`` and ``FORMATS``; a test keeps
+#: them equal), here so that a wrong value is told before MNE is imported.
+SIMULATE_PARADIGMS = ("seed000", "seed001")
+SIMULATE_FORMATS = ("bids", "edf", "brainvision", "fif")
 
 logger = logging.getLogger(__name__)
 
@@ -47,22 +52,16 @@ def simulate(
     seed: str = typer.Option("0", help="Random seed (non-negative integer)."),
 ) -> None:
     """Simulate a dataset and write it as real EEG files with labelled events."""
-    from neurocoach.eeg.io.dataset import (
-        FORMATS,
-        PARADIGMS,
-        check_fits_in_memory,
-        simulate_dataset,
-        write_dataset,
-    )
-    from neurocoach.store.run_dir import new_run_dir
-
-    check_option("--paradigm", paradigm, PARADIGMS)
-    check_option("--format", format, FORMATS)
+    check_option("--paradigm", paradigm, SIMULATE_PARADIGMS)  # before the heavy imports
+    check_option("--format", format, SIMULATE_FORMATS)
     n_sub = _int("--subjects", subjects, 1, 1000)
     n_ses = _int("--sessions", sessions, 1, 100)
     n_tr = _int("--trials", trials, 2, 100000)
     n_runs = _int("--runs", runs, 1, 1000)
     rng_seed = _int("--seed", seed, 0, 2**63 - 1)
+    from neurocoach.eeg.io.dataset import check_fits_in_memory, simulate_dataset, write_dataset
+    from neurocoach.store.run_dir import new_run_dir
+
     check_fits_in_memory(paradigm, n_sub, n_ses, n_tr, n_runs)  # before --out is made
     folder = new_run_dir(out, "dataset")
     recs = simulate_dataset(paradigm, n_sub, rng_seed, n_sessions=n_ses,

@@ -173,24 +173,24 @@ def run(
     no_ui: bool = typer.Option(False, "--no-ui", help="Serve no operator page."),
 ) -> None:
     """Run an online session against the lab's LSL streams; ends when it is complete."""
+    check_option("--paradigm", paradigm, _PARADIGMS)  # before the heavy imports
+    check_option("--size", size, _SIZES)
+    port = parse_int("--ui-port", ui_port, min_value=0, max_value=65535)
+    rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
+    n = None if trials is None else parse_int("--trials", trials, min_value=1,
+                                              max_value=1_000_000)
+    if resume is not None and out is not None:
+        raise InputError("give either --out (a new session) or --resume (a stopped "
+                         "session), not both.")
     from neurocoach.bci.live.config import load_lab_config
     from neurocoach.experiments.live.session import LiveSession
     from neurocoach.store import run_dir as rd
 
-    check_option("--paradigm", paradigm, _PARADIGMS)
-    check_option("--size", size, _SIZES)
-    port = parse_int("--ui-port", ui_port, min_value=0, max_value=65535)
     ui = None if no_ui else _start_ui(port)  # before anything is written
     if resume is not None:
-        if out is not None:
-            raise InputError("give either --out (a new session) or --resume (a stopped "
-                             "session), not both.")
         session = LiveSession(resume, None, resume=True)
         run_dir = resume
     else:
-        rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
-        n = None if trials is None else parse_int("--trials", trials, min_value=1,
-                                                  max_value=1_000_000)
         with as_options({"online_trials": "--trials", "size": "--size"}):
             lab = load_lab_config(config, paradigm, size, online_trials=n)
         run_dir = rd.new_run_dir(out, "live", resumable=True)

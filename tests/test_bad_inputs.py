@@ -107,6 +107,8 @@ CASES = [
     ("simulate-beyond-memory", ["data", "simulate", "--paradigm", "seed000", "--subjects",
                                 "1000", "--sessions", "100", "--trials", "100000", "--out",
                                 "new"], ["GiB of memory", "--trials"]),
+    ("simulate-snr-zero", ["data", "simulate", "--paradigm", "seed001", "--snr", "0",
+                           "--out", "new"], ["--snr", "(0, 100]"]),
     ("decode-data-missing", ["decode", "benchmark", "--paradigm", "seed001", "--data", "missing",
                              "--out", "new"],
      ["--data", "missing"]),

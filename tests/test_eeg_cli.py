@@ -132,3 +132,25 @@ def test_decode_benchmark_seed000_on_a_written_dataset(tmp_path, monkeypatch):
     errp_rows = [r for r in rows if r["detector"] == "errp" and r["cv"] == "stratified"
                  and r["accuracy"] is not None]
     assert all(r["n_epochs"] == 28 for r in errp_rows) and 0 < n_err < 28
+
+
+def test_data_simulate_snr_reaches_the_simulated_people(tmp_path):
+    """--snr is the simulator's own scale: the description records it, and the error
+    epochs' average (seed 001's ErrP at Cz, 0.15-0.7 s) grows with it."""
+    from neurocoach.eeg.simulate_seed001 import seed001_epochs
+
+    gaps = {}
+    for snr in ("1", "8"):
+        out = tmp_path / f"snr{snr}"
+        res = runner.invoke(data_app, ["--paradigm", "seed001", "--subjects", "1",
+                                       "--sessions", "1", "--runs", "1", "--format", "fif",
+                                       "--snr", snr, "--out", str(out)])
+        assert res.exit_code == 0, res.output
+        desc = json.loads((out / "neurocoach_dataset.json").read_text())
+        assert desc["simulator"][0]["snr"] == float(snr)
+        _, recs = read_dataset(out)
+        X, y, t0 = seed001_epochs(recs[0].raw, picks=["Cz"])
+        t = t0 + np.arange(X.shape[-1]) / 256.0
+        erp = X[y != 2, 0].mean(0)[(t >= 0.15) & (t <= 0.7)]
+        gaps[snr] = float(np.ptp(erp))
+    assert gaps["8"] > 2 * gaps["1"], gaps  # measured: 3.4 times (seed 0)

@@ -14,7 +14,7 @@ from typing import Optional
 
 import typer
 
-from neurocoach._validate import InputError, check_option, parse_int
+from neurocoach._validate import InputError, check_float, check_option, parse_int
 from neurocoach.cli._options import as_options
 from neurocoach.report.decode_tables import table_lines
 
@@ -50,6 +50,9 @@ def simulate(
     trials: str = typer.Option("50", help="seed000: throws per session."),
     runs: str = typer.Option("2", help="seed001: runs (5 x 10 movements) per session."),
     seed: str = typer.Option("0", help="Random seed (non-negative integer)."),
+    snr: str = typer.Option("1", help="The simulator's task-signal scale (> 0, at most 100; "
+                            "1: the default person, near chance for every decoder; see "
+                            "docs/eeg.md for the accuracy each gives)."),
 ) -> None:
     """Simulate a dataset and write it as real EEG files with labelled events."""
     check_option("--paradigm", paradigm, SIMULATE_PARADIGMS)  # before the heavy imports
@@ -59,13 +62,14 @@ def simulate(
     n_tr = _int("--trials", trials, 2, 100000)
     n_runs = _int("--runs", runs, 1, 1000)
     rng_seed = _int("--seed", seed, 0, 2**63 - 1)
+    scale = check_float("--snr", snr, min_value=0.0, max_value=100.0, min_inclusive=False)
     from neurocoach.eeg.io.dataset import check_fits_in_memory, simulate_dataset, write_dataset
     from neurocoach.store.run_dir import new_run_dir
 
     check_fits_in_memory(paradigm, n_sub, n_ses, n_tr, n_runs)  # before --out is made
     folder = new_run_dir(out, "dataset")
     recs = simulate_dataset(paradigm, n_sub, rng_seed, n_sessions=n_ses,
-                            trials_per_session=n_tr, runs_per_session=n_runs)
+                            trials_per_session=n_tr, runs_per_session=n_runs, snr=scale)
     files = write_dataset(recs, folder, format, rng_seed=rng_seed)
     typer.echo(f"wrote {len(files)} {format} recordings of {n_sub} subjects "
                f"({paradigm}) to {folder}")

@@ -162,6 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     command = typer.main.get_command(app)
     _show_real_types(command)
+    args = list(sys.argv[1:] if argv is None else argv)
     try:
         result = command.main(args=argv, prog_name="neurocoach", standalone_mode=False)
     except InputError as err:
@@ -174,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     except (typer.Abort, KeyboardInterrupt):  # Ctrl-C outside typer's own handling
-        print(_interrupted(list(sys.argv[1:] if argv is None else argv)), file=sys.stderr)
+        print(_interrupted(args), file=sys.stderr)
         return 130
     except typer.TyperException as err:  # typer's usage errors: unknown option, bad type
         if type(err).__name__ == "NoArgsIsHelpError":
@@ -183,7 +184,6 @@ def main(argv: list[str] | None = None) -> int:
         message = " ".join(err.format_message().split())
         print(f"neurocoach: error: {message}", file=sys.stderr)
         return 2
-    args = list(sys.argv[1:] if argv is None else argv)
     if result == 130 and args[:1] != ["live"]:  # typer's Exit(130) for Ctrl-C; live says its own
         print(_interrupted(args), file=sys.stderr)
     return result if isinstance(result, int) else 0

@@ -53,7 +53,7 @@ def new_run_dir(out: Path | None, prefix: str, *, resumable: bool = False) -> Pa
     if not ancestor.is_dir():
         raise InputError(f"--out {out}: {ancestor} is a file, not a directory; choose a "
                          "directory under a directory.")
-    if ancestor.is_dir() and not os.access(ancestor, os.W_OK | os.X_OK):
+    if not os.access(ancestor, os.W_OK | os.X_OK):
         raise InputError(f"--out {out}: {ancestor} is not writable by this user; choose a "
                          "directory you can write (or give --out where the default runs/ "
                          "cannot go).")

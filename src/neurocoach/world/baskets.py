@@ -36,8 +36,7 @@ from neurocoach._validate import InputError, check_int
 logger = logging.getLogger(__name__)
 
 __all__ = ["BasketsEnv", "BASKET_RADIUS_M", "BASKET_XY_M", "START_EXTENSION_M",
-           "OBSERVATION_LOW",
-           "OBSERVATION_HIGH", "basket_joints"]
+           "OBSERVATION_LOW", "OBSERVATION_HIGH", "basket_joints"]
 
 #: Basket centres (m), robot frame: x to the right, y straight ahead; (5, 2), left first.
 BASKET_XY_M = np.array([[-0.50, 0.55], [-0.25, 0.65], [0.0, 0.70], [0.25, 0.65],

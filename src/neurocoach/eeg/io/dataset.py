@@ -315,7 +315,7 @@ def _normalise_annotations(raw: mne.io.BaseRaw) -> mne.io.BaseRaw:
     return raw
 
 
-def _check_description(desc: object, desc_file: Path, root: Path) -> list[dict]:
+def _check_description(desc: object, desc_file: Path) -> list[dict]:
     """The description's ``files``, each checked; one line naming the first fault.
 
     A description from elsewhere may name files outside its directory (an absolute
@@ -343,9 +343,8 @@ def _check_description(desc: object, desc_file: Path, root: Path) -> list[dict]:
         if rel.is_absolute() or ".." in rel.parts:
             raise InputError(f"{where}: path {str(rel)!r} leaves the dataset's directory; "
                              "a description may name only files inside it.")
-        n = f.get("n_times")
-        if n is not None and (not isinstance(n, int) or isinstance(n, bool) or n < 1):
-            raise InputError(f"{where}: n_times must be a positive integer; got {n!r}.")
+        if f.get("n_times") is not None:
+            check_int(f"{where}: n_times", f["n_times"], min_value=1)
     return files
 
 
@@ -376,7 +375,7 @@ def read_dataset(path: str | Path) -> tuple[str | None, list[Recording]]:
         except (json.JSONDecodeError, UnicodeDecodeError) as err:
             raise InputError(f"{desc_file}: unreadable ({type(err).__name__}); the "
                              "dataset description is damaged.") from None
-        files = _check_description(desc, desc_file, root)
+        files = _check_description(desc, desc_file)
         if desc.get("format") == "bids":
             return _read_bids(root)
         recs = []

@@ -491,10 +491,11 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
             raise InputError(f"--resume {run_dir}: a {stored.get('experiment')!r} run, "
                              f"not {KIND!r}.")
         config = stored_config(Seed002Config, stored.get("config"), f"--resume {plan_path}")
-        rng_seed = stored.get("rng_seed")
-        if not isinstance(rng_seed, int) or isinstance(rng_seed, bool) or rng_seed < 0:
-            raise InputError(f"--resume {plan_path}: 'rng_seed' is {rng_seed!r}, not a "
-                             "seed; the run directory is damaged, start a new run.")
+        try:
+            rng_seed = check_int("rng_seed", stored.get("rng_seed"), min_value=0)
+        except InputError as err:
+            raise InputError(f"--resume {plan_path}: the stored {err} The run directory is "
+                             "damaged: start a new run.") from None
     else:
         write_json_exclusive(plan_path, {"experiment": KIND, "config": config.to_dict(),
                                          "rng_seed": int(rng_seed)})

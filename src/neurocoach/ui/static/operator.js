@@ -4,7 +4,6 @@
 
 const $ = (id) => document.getElementById(id);
 const fmt = (v, d = 1) => (v === null || v === undefined ? "-" : Number(v).toFixed(d));
-let last = null; // the last status drawn (tests read it)
 
 function sized(canvas) {
   // draw at the canvas's displayed width, in device pixels
@@ -71,21 +70,21 @@ function drawHistogram(lat) {
 }
 
 function protocolWindows(s) {
-  // [label, start s, end s] relative to the trial's first cue, from the protocol
+  // the cue a trial starts at, and its windows [label, start s, end s] from the protocol
   const p = s.protocol || {};
   if (s.paradigm === "seed000") {
     const f = p.fixation_s, m = p.mpe_s, e = p.errp_window_s;
-    return ["fixation", "go", [["fixation", 0, f], ["MPE (ERD/ERS)", f, f + m],
+    return ["fixation", [["fixation", 0, f], ["MPE (ERD/ERS)", f, f + m],
             ["flight (ErrP)", f + m, f + m + e], ["decide", f + m + e, f + m + e + p.deadline_s]]];
   }
-  return ["move", null, [["epoch", p.epoch_tmin_s, p.epoch_tmax_s],
+  return ["move", [["epoch", p.epoch_tmin_s, p.epoch_tmax_s],
           ["decide", p.epoch_tmax_s, p.epoch_tmax_s + p.deadline_s],
           ["next move", p.epoch_tmax_s + p.deadline_s, p.move_interval_s]]];
 }
 
 function drawProtocol(s) {
   const [ctx, w, h] = sized($("protocol"));
-  const [first, , windows] = protocolWindows(s);
+  const [first, windows] = protocolWindows(s);
   const speed = (s.protocol && s.protocol.speed) || 1;
   const cue = [...(s.cues || [])].reverse().find((e) => e.text === first || e.kind === first);
   const end = windows[windows.length - 1][2], start = Math.min(0, windows[0][1]);
@@ -200,8 +199,7 @@ function drawFaults(faults) {
 
 function drawStatus(s) {
   if (!s || !s.paradigm) return;
-  last = s;
-  window.neurocoachStatus = s;
+  window.neurocoachStatus = s; // the last status drawn
   $("paradigm").textContent = s.paradigm;
   $("phase").textContent = s.phase;
   $("trial").textContent = `${s.trial} / ${s.n_trials}`;

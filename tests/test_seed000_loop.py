@@ -1,6 +1,7 @@
 """Seed 000's closed loop on a tiny config: results, determinism, resume after SIGKILL."""
 
 import json
+import os
 import signal
 import sqlite3
 import subprocess
@@ -8,6 +9,7 @@ import sys
 import time
 
 import pytest
+from threadpoolctl import threadpool_info
 
 from neurocoach._validate import InputError
 from neurocoach.experiments.seed000 import study as seed000
@@ -134,6 +136,24 @@ def test_resume_after_sigkill_ends_with_the_uninterrupted_results(
     resumed = seed000.run(run_dir, resume=True)
     assert comparable(resumed) == comparable(uninterrupted)
     assert count_trials(store) == seed000.total_trials(tiny_config())
+
+
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def test_the_results_do_not_move_with_the_thread_count(tiny_run, tmp_path):
+    """Issue 24 item 6: one BLAS/OpenMP thread gives what the machine's default gives."""
+    default_threads = max(pool["num_threads"] for pool in threadpool_info())
+    if default_threads < 2:
+        pytest.skip("this machine runs one BLAS thread by default: nothing to compare")
+    _, in_process = tiny_run
+    run_dir = tmp_path / "one-thread"
+    run_dir.mkdir()
+    env = {**os.environ, **{name: "1" for name in THREAD_VARIABLES}}
+    subprocess.run([sys.executable, "-c", CHILD.format(tiny=TINY), str(run_dir)],
+                   env=env, check=True, timeout=300)
+    child = json.loads((run_dir / RESULTS_FILENAME).read_text())
+    assert comparable(child) == comparable(in_process)
 
 
 def test_exploration_mode_lets_the_automaton_choose_and_is_reproducible(tmp_path):

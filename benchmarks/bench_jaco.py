@@ -2,7 +2,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/bench_jaco.py [--throws 360] [--ik 300] [--seed 0] [--json]
+    .venv/bin/python benchmarks/bench_jaco.py [--throws 360] [--ik 300]
+        [--reachable 2000] [--seed 0] [--json]
 
 The process pins itself to one CPU core (``os.sched_setaffinity``) where the system
 allows it. A *throw* is what :mod:`neurocoach.experiments.seed000.robot_evaluate` does per
@@ -13,7 +14,8 @@ states' boxes, with the closed loop's execution noise, so flights, rim hits and 
 are all in the mix. Both wall-clock and process CPU time are reported (the machine is
 shared; CPU time is the fairer figure there); the issue's target is 50 throws per
 second. IK (per CPU second): position-only solves (what a throw needs) for release
-points within a human's reach, and full 6-D pose solves from a perturbed start.
+points within a human's reach, full 6-D pose solves from a perturbed start, and the
+share of poses of postures drawn inside the limits that are solved from ``HOME_Q``.
 """
 
 from __future__ import annotations
@@ -54,6 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--throws", type=int, default=360)
     parser.add_argument("--ik", type=int, default=300)
+    parser.add_argument("--reachable", type=int, default=2000,
+                        help="poses drawn from postures inside the limits, solved from HOME_Q")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
@@ -114,6 +118,20 @@ def main(argv: list[str] | None = None) -> int:
     for x in poses:
         robot.inverse(robot.forward(x), np.clip(x + rng.normal(0, 0.2, 6), lim[:, 0], lim[:, 1]))
     pose_cpu = time.process_time() - pose_cpu
+    # Issue 24 item 8, the review's method: postures inside the limits, their poses by
+    # forward kinematics, each solved from the default start.
+    drawn = rng.uniform(JOINT_LIMITS_RAD[:, 0], JOINT_LIMITS_RAD[:, 1], size=(args.reachable, 6))
+    reachable_cpu = time.process_time()
+    reachable_solved, worst_m = 0, 0.0
+    for x in drawn:
+        T = robot.forward(x)
+        try:
+            found = robot.forward(robot.inverse(T))
+        except ValueError:
+            continue
+        reachable_solved += 1
+        worst_m = max(worst_m, float(np.linalg.norm(found[:3, 3] - T[:3, 3])))
+    reachable_cpu = time.process_time() - reachable_cpu
 
     result = {
         "throws": args.throws,
@@ -126,6 +144,10 @@ def main(argv: list[str] | None = None) -> int:
         "ik_position_solves_per_cpu_second": args.ik / ik_cpu,
         "ik_position_solved_fraction": solved / args.ik,
         "ik_pose_solves_per_cpu_second": len(poses) / pose_cpu,
+        "ik_reachable_poses": args.reachable,
+        "ik_reachable_solved_fraction": reachable_solved / args.reachable,
+        "ik_reachable_worst_error_mm": 1e3 * worst_m,
+        "ik_reachable_solves_per_cpu_second": args.reachable / reachable_cpu,
         "home_q_deg": np.degrees(HOME_Q).tolist(),
         "machine": platform.processor() or platform.machine(),
         "python": sys.version.split()[0],
@@ -142,6 +164,10 @@ def main(argv: list[str] | None = None) -> int:
               f"per CPU second ({result['ik_position_solved_fraction']:.2f} of targets "
               f"reachable); full pose: {result['ik_pose_solves_per_cpu_second']:.0f} per CPU "
               "second")
+        print(f"IK, poses of postures inside the limits, from HOME_Q: "
+              f"{result['ik_reachable_solved_fraction']:.4f} of {args.reachable} solved "
+              f"(goal 0.995), worst {result['ik_reachable_worst_error_mm']:.3f} mm, "
+              f"{result['ik_reachable_solves_per_cpu_second']:.1f} per CPU second")
     return 0
 
 

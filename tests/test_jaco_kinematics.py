@@ -111,6 +111,32 @@ def test_inverse_round_trips_full_poses():
         robot.check_limits(found)
 
 
+def test_inverse_solves_poses_drawn_from_postures_inside_the_limits():
+    """Issue 24 item 8: a pose the arm can take is solved (goal: 99.5 % or more, 0.1 mm).
+
+    The review's method: postures drawn uniformly inside the joint limits, their poses by
+    forward kinematics, each solved from the default start. Before the second stage the
+    solver refused 6.5-11.5 % of them as "outside the arm's reach".
+    """
+    robot = Jaco()
+    rng = np.random.default_rng(24)
+    lo, hi = JOINT_LIMITS_RAD[:, 0], JOINT_LIMITS_RAD[:, 1]
+    solved = 0
+    n_poses = 200
+    for q in rng.uniform(lo, hi, size=(n_poses, 6)):
+        T = robot.forward(q)
+        assert np.linalg.norm(T[:3, 3] - [0.0, 0.0, jc.DH_D_M[0]]) <= jc.MAX_REACH_M
+        try:
+            found = robot.inverse(T)
+        except InputError:
+            continue
+        F = robot.forward(found)
+        assert np.linalg.norm(F[:3, 3] - T[:3, 3]) <= 1e-4
+        assert np.linalg.norm(jc._rotation_error(T[:3, :3], F[:3, :3])) <= 1e-3
+        solved += 1
+    assert solved / n_poses >= 0.995
+
+
 def test_inverse_position_only_reaches_release_points():
     robot = jc.default_robot(jc.HumanArm())
     for p in ([0.3, -0.25, 1.3], [0.45, -0.1, 1.6], [0.1, -0.4, 1.1]):

@@ -48,13 +48,22 @@ stay unique enough to plan with.
 
 Inverse kinematics
 ------------------
-Written by hand: damped least squares (Wampler 1986; Buss 2004) on the analytic
-Jacobian of the DH chain, with joint limits enforced by clipping after each step and a
-few restarts from perturbed starts. ikpy (maintained; 4.2.1 on PyPI) was not used: it is
-not a dependency of the project, and it would need this chain described again as its
-own link objects; 40 lines over our Jacobian keep one kinematic model, the one tested
-against MuJoCo. A target the arm cannot reach raises :class:`InputError` that reports
-the nearest pose found; the solver never returns a pose that misses the target.
+Two stages. First, damped least squares (Wampler 1986; Buss 2004) on the analytic
+Jacobian of the DH chain from ``q0``, joint limits enforced by clipping: it moves little,
+so a redundant (position-only) target is met near the start posture. When that fails,
+scipy's bounded trust-region least squares (``scipy.optimize.least_squares``,
+``method="trf"``, the joint limits as its bounds) runs from ``q0`` and then from a fixed,
+scrambled Sobol set of starts over the joint space (``scipy.stats.qmc``; seeded, so every
+call is deterministic), on the position error and the rotation matrix's error (scaled by
+0.1 m, so 1 mrad weighs 0.1 mm), with their exact Jacobian. The JACO2's wrist has no
+spherical centre, so no closed-form solution exists to call on. Measured
+(``benchmarks/bench_jaco.py``): of 2,000 poses drawn by forward kinematics of postures
+inside the limits, every one is solved to within 0.1 mm and 1 mrad; the damped first
+stage alone solved 88.5 % of 200. ikpy (4.2.1 on PyPI) was not used: it would need this
+chain described again as its own link objects, while these solvers work on the one
+kinematic model tested against MuJoCo. A target no start reaches raises
+:class:`InputError` that reports the nearest pose found; the solver never returns a pose
+that misses the target.
 
 Human throw to robot (seed 000, II.E)
 -------------------------------------
@@ -71,10 +80,13 @@ and adds the pan on the waist.
 
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import least_squares
+from scipy.stats import qmc
 
 from neurocoach._validate import InputError
 from neurocoach.people.arm import HumanArm, dh_transform
@@ -93,6 +105,9 @@ __all__ = [
     "DH_OFFSET_RAD",
     "JOINT_LIMITS_RAD",
     "HOME_Q",
+    "IK_ROTATION_SCALE_M",
+    "IK_GLOBAL_STARTS",
+    "MAX_REACH_M",
     "dh_angles",
     "Jaco",
     "JacoThrow",
@@ -140,6 +155,30 @@ JOINT_LIMITS_RAD = np.array([
 #: and forward, the grip point to the right of the wrist (-y), facing +x. Chosen by
 #: hand with :meth:`Jaco.forward`; it is only a start, near the human release region.
 HOME_Q = np.radians([180.0, 225.0, 90.0, 0.0, 180.0, 0.0])
+#: Weight of the rotation matrix's error against the position error in the second IK
+#: stage (m): a rotation error of 1 mrad counts as 0.1 mm.
+IK_ROTATION_SCALE_M: float = 0.1
+#: Farthest the grip point can be from the shoulder (the origin of DH frame 1, D1 above
+#: the base), m: the sum of the later links' lengths, an upper bound (triangle inequality).
+MAX_REACH_M: float = float(np.hypot(DH_A_M[1:], DH_D_M[1:]).sum())
+#: Number of Sobol starts the second IK stage may try after ``q0``.
+IK_GLOBAL_STARTS: int = 64
+
+
+@functools.cache
+def _global_starts() -> np.ndarray:
+    """The second IK stage's starts (rad), shape (IK_GLOBAL_STARTS, 6), fixed by seed 0.
+
+    The turning joints (1, 4, 5, 6) are drawn over one turn, [-pi, pi]: every angle is
+    there modulo a turn; joints 2 and 3 over their stops.
+    """
+    lo, hi = JOINT_LIMITS_RAD[:, 0].copy(), JOINT_LIMITS_RAD[:, 1].copy()
+    turning = [0, 3, 4, 5]
+    lo[turning], hi[turning] = -np.pi, np.pi
+    unit = qmc.Sobol(N_JOINTS, scramble=True, seed=0).random(IK_GLOBAL_STARTS)
+    starts = qmc.scale(unit, lo, hi)
+    starts.setflags(write=False)
+    return starts
 
 
 def dh_angles(q) -> np.ndarray:
@@ -278,7 +317,7 @@ class Jaco:
         tolerance_rad: float = 1e-3,
         damping: float = 0.02,
         iterations: int = 300,
-        restarts: int = 4,
+        restarts: int = IK_GLOBAL_STARTS,
     ) -> np.ndarray:
         """Joint angles that put the grip point at pose ``T``.
 
@@ -298,9 +337,10 @@ class Jaco:
         damping : float
             Damped-least-squares factor ``lambda``: ``dq = J^T (J J^T + lambda^2 I)^-1 e``.
         iterations : int
-            Steps per attempt.
+            Steps of the first stage.
         restarts : int
-            Extra attempts from ``q0`` perturbed (seeded, deterministic) when the first fails.
+            Starts of the second stage, after ``q0``, when the first fails: the first
+            ``restarts`` of the fixed Sobol set (at most :data:`IK_GLOBAL_STARTS`).
 
         Returns
         -------
@@ -329,50 +369,98 @@ class Jaco:
             ):
                 raise InputError("T[:3, :3] must be a rotation matrix (orthonormal, det +1).")
         q_start = HOME_Q.copy() if q0 is None else self.check_limits(q0, "q0")
-        lo, hi = JOINT_LIMITS_RAD[:, 0], JOINT_LIMITS_RAD[:, 1]
-        rng = np.random.default_rng(0)
-        best_q, best_err = q_start, (np.inf, np.inf)
-        for attempt in range(restarts + 1):
-            q = q_start if attempt == 0 else np.clip(
-                q_start + rng.normal(0.0, 0.5, N_JOINTS), lo, hi)
-            for _ in range(iterations):
-                F = self.forward(q)
-                e_p = target_p - F[:3, 3]
-                if target_R is None:
-                    e = e_p
-                    J = self.jacobian(q)[:3]
-                    err = (float(np.linalg.norm(e_p)), 0.0)
-                else:
-                    e_r = _rotation_error(target_R, F[:3, :3])
-                    e = np.concatenate([e_p, e_r])
-                    J = self.jacobian(q)
-                    err = (float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r)))
-                if err[0] <= tolerance_m and err[1] <= tolerance_rad:
-                    return q
-                if err[0] + 0.1 * err[1] < best_err[0] + 0.1 * best_err[1]:
-                    best_q, best_err = q, err
-                step = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(len(e)), e)
-                norm = np.linalg.norm(step)
-                if norm > 0.3:  # keep each step in the Jacobian's linear range
-                    step *= 0.3 / norm
-                q = np.clip(q + step, lo, hi)
-            F = self.forward(q)
-            err_p = float(np.linalg.norm(target_p - F[:3, 3]))
-            err_r = 0.0 if target_R is None else float(
-                np.linalg.norm(_rotation_error(target_R, F[:3, :3])))
-            if err_p <= tolerance_m and err_r <= tolerance_rad:
+        tolerance = (tolerance_m, tolerance_rad)
+        q, err = self._damped_least_squares(target_p, target_R, q_start, damping, iterations,
+                                            tolerance)
+        if err[0] <= tolerance_m and err[1] <= tolerance_rad:
+            return q
+        best_q, best_err = q, err
+        shoulder = np.array(self.base_position_m) + [0.0, 0.0, DH_D_M[0]]
+        too_far = float(np.linalg.norm(target_p - shoulder)) > MAX_REACH_M + tolerance_m
+        for start in [] if too_far else [q_start, *_global_starts()[:restarts]]:
+            q, err = self._bounded_least_squares(target_p, target_R, start)
+            if err[0] <= tolerance_m and err[1] <= tolerance_rad:
                 return q
-            if err_p + 0.1 * err_r < best_err[0] + 0.1 * best_err[1]:
-                best_q, best_err = q, (err_p, err_r)
+            if err[0] + 0.1 * err[1] < best_err[0] + 0.1 * best_err[1]:
+                best_q, best_err = q, err
         nearest = self.forward(best_q)
         what = "position" if target_R is None else "pose"
+        why = (f" ({np.linalg.norm(target_p - shoulder):.3f} m from the shoulder; the arm "
+               f"reaches {MAX_REACH_M:.3f} m at most)") if too_far else ""
         raise InputError(
             f"T: target {what} at {np.round(target_p, 4).tolist()} m is outside the arm's "
-            f"reach within its joint limits; the nearest reachable pose found has its grip "
+            f"reach within its joint limits{why}; the nearest reachable pose found has its grip "
             f"point at {np.round(nearest[:3, 3], 4).tolist()} m ({best_err[0]:.4f} m away"
             + ("" if target_R is None else f", {np.degrees(best_err[1]):.1f} deg off")
             + f") with q = {np.round(np.degrees(best_q), 2).tolist()} deg."
         )
+
+    def _pose_error(self, target_p, target_R, q) -> tuple[float, float]:
+        """Position (m) and rotation (rad) error of posture ``q`` against the target."""
+        F = self.forward(q)
+        err_p = float(np.linalg.norm(target_p - F[:3, 3]))
+        if target_R is None:
+            return err_p, 0.0
+        return err_p, float(np.linalg.norm(_rotation_error(target_R, F[:3, :3])))
+
+    def _damped_least_squares(self, target_p, target_R, q, damping, iterations, tolerance):
+        """First IK stage: damped least squares from ``q``.
+
+        Returns the first posture within ``tolerance`` (m, rad), else the best one met,
+        with its error.
+        """
+        lo, hi = JOINT_LIMITS_RAD[:, 0], JOINT_LIMITS_RAD[:, 1]
+        best_q, best_err = q, (np.inf, np.inf)
+        for _ in range(iterations + 1):
+            F = self.forward(q)
+            e_p = target_p - F[:3, 3]
+            J = self.jacobian(q)
+            if target_R is None:
+                e, J = e_p, J[:3]
+                err = (float(np.linalg.norm(e_p)), 0.0)
+            else:
+                e_r = _rotation_error(target_R, F[:3, :3])
+                e = np.concatenate([e_p, e_r])
+                err = (float(np.linalg.norm(e_p)), float(np.linalg.norm(e_r)))
+            if err[0] <= tolerance[0] and err[1] <= tolerance[1]:
+                return q, err
+            if err[0] + 0.1 * err[1] < best_err[0] + 0.1 * best_err[1]:
+                best_q, best_err = q, err
+            step = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(len(e)), e)
+            norm = np.linalg.norm(step)
+            if norm > 0.3:  # keep each step in the Jacobian's linear range
+                step *= 0.3 / norm
+            q = np.clip(q + step, lo, hi)
+        return best_q, best_err
+
+    def _bounded_least_squares(self, target_p, target_R, q):
+        """Second IK stage from one start: scipy's bounded least squares, exact Jacobian.
+
+        The residual is the grip point's position error (3,) and, for a pose, the rotation
+        matrix's error column by column times :data:`IK_ROTATION_SCALE_M` (9,); column k of
+        ``R`` moves as ``omega_i x R[:, k]`` with joint i.
+        """
+        scale = IK_ROTATION_SCALE_M
+
+        def residual(x):
+            F = self.forward(x)
+            if target_R is None:
+                return F[:3, 3] - target_p
+            return np.concatenate([F[:3, 3] - target_p, scale * (F[:3, :3] - target_R).T.ravel()])
+
+        def jacobian(x):
+            J = self.jacobian(x)
+            if target_R is None:
+                return J[:3]
+            R = self.forward(x)[:3, :3]
+            columns = [scale * np.cross(J[3:].T, R[:, k]).T for k in range(3)]
+            return np.concatenate([J[:3], *columns])
+
+        lo, hi = JOINT_LIMITS_RAD[:, 0], JOINT_LIMITS_RAD[:, 1]
+        fit = least_squares(residual, np.clip(q, lo, hi), jac=jacobian, bounds=(lo, hi),
+                            method="trf", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=100)
+        q = np.clip(fit.x, lo, hi)
+        return q, self._pose_error(target_p, target_R, q)
 
     def joint_velocities(self, q, velocity_mps, *, tolerance_mps: float = 1e-6) -> np.ndarray:
         """Least-norm joint velocities giving the grip point a linear velocity.

@@ -136,17 +136,17 @@ def test_help_shows_the_real_type_of_text_parsed_options(capsys, monkeypatch):
 
 def test_the_cli_s_early_choices_are_the_library_s():
     """The choices the CLI checks before its heavy imports are the library's own."""
-    from neurocoach.cli import DEMO_SIZES
+    from neurocoach.cli import DEMO_SIZES, DEMO_TEACHING_MODES
     from neurocoach.cli.eeg import SIMULATE_FORMATS, SIMULATE_PARADIGMS
     from neurocoach.eeg.io.dataset import FORMATS, PARADIGMS
-    from neurocoach.experiments.seed000.study import SIZES
+    from neurocoach.experiments.seed000.study import SIZES, TEACHING_MODES
 
-    assert DEMO_SIZES == SIZES
+    assert (DEMO_SIZES, DEMO_TEACHING_MODES) == (SIZES, TEACHING_MODES)
     assert (SIMULATE_PARADIGMS, SIMULATE_FORMATS) == (PARADIGMS, FORMATS)
 
 
-@pytest.mark.parametrize("args", [["demo", "--seed", "x"], ["live", "run", "--paradigm",
-                                                            "seed001", "--seed", "x"],
+@pytest.mark.parametrize("args", [["demo", "--seed", "x"], ["demo", "--teaching-mode", "robot"],
+                                  ["live", "run", "--paradigm", "seed001", "--seed", "x"],
                                   ["data", "simulate", "--paradigm", "seed9", "--out", "x"]])
 def test_a_bad_value_is_told_before_the_heavy_imports(args):
     code = ("import sys\nfrom neurocoach.cli import main\ncode = main(sys.argv[1:])\n"

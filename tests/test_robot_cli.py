@@ -43,6 +43,10 @@ def test_robot_json_has_the_closed_loops_fields_and_the_agreement_figures(tiny_r
     assert robot["n_throws"] == 12
     rates = [r["success_rate"] for r in on_disk["by_state"]]
     assert robot["success_rate"] == pytest.approx(np.mean(rates))
+    first = on_disk["by_state"][0]  # state 0 is Fig. 7's bin at 4 ft; 5-7 ft's were not run
+    for key in ("within_6in", "within_8in", "within_10in"):
+        assert robot["fig7"]["by_distance"]["4"][key] == first[key]
+        assert robot["fig7"]["by_distance"]["5"][key] is None  # NaN is written as null
     assert on_disk["fk_agreement"]["n_configs"] == 50
     assert on_disk["fk_agreement"]["max_error_m"] < 0.01
     assert on_disk["fk_agreement"]["mean_error_m"] <= on_disk["fk_agreement"]["max_error_m"]

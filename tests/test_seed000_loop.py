@@ -60,6 +60,19 @@ def test_results_file_has_the_contract_keys_and_ranges(tiny_run):
     assert on_disk["config"]["n_experts"] == 2
     assert "numpy" in on_disk["versions"]
     assert on_disk["seed_reported"]["robot"]["by_state"][0]["robot_success"] == 0.93
+    assert on_disk["teaching"]["mode"] == "expert"
+    assert "default" in on_disk["teaching"]["mode_note"]
+    fig7 = on_disk["robot"]["fig7"]
+    assert fig7["bin"] == {"tilt_deg": [0.0, 10.0], "pan_deg": [-15.0, 0.0]}
+    for i, distance in enumerate(("4", "5", "6", "7")):
+        bin_row = rows[9 * i]  # tilt [0, 10), pan [-15, 0) at that distance
+        assert (bin_row["tilt_deg"], bin_row["pan_deg"]) == ([0.0, 10.0], [-15.0, 0.0])
+        for key in ("within_6in", "within_8in", "within_10in"):
+            assert fig7["by_distance"][distance][key] == bin_row[key]
+            assert fig7["all_bins_by_distance"][distance][key] == pytest.approx(
+                sum(r[key] for r in rows[9 * i:9 * i + 9]) / 9)
+    assert on_disk["seed_reported"]["robot"]["fig7"]["values_printed"] is False
+    assert "81.7 %" in on_disk["seed_reported"]["robot"]["table_v_reading"]
     for figure in on_disk["figures"]:
         assert (run_dir / figure).stat().st_size > 1000
     assert (run_dir / STORE_FILENAME).exists()
@@ -162,6 +175,8 @@ def test_exploration_mode_lets_the_automaton_choose_and_is_reproducible(tmp_path
     first = seed000.run(tmp_path / "a", config, rng_seed=3)
     again = seed000.run(tmp_path / "b", config, rng_seed=3)
     assert comparable(first) == comparable(again)
+    assert first["teaching"]["mode"] == "automaton"
+    assert "roulette wheel" in first["teaching"]["mode_note"]
     db = sqlite3.connect(tmp_path / "a" / STORE_FILENAME)
     actions = [a for (a,) in db.execute(
         "SELECT t.action FROM trials t JOIN sessions s ON s.session_id = t.session_id "

@@ -175,6 +175,32 @@ def test_median_interval_brackets_the_median_and_narrows_with_n():
         s1.median_interval([])
 
 
+class _Chosen(Exception):
+    pass
+
+
+@pytest.mark.parametrize("reading, target, expected", [
+    ("labels", None, {"P1": 4, "P2": 1}),
+    ("text", None, {"P1": 1, "P2": 4}),
+    ("text", 3, {"P1": 3, "P2": 3}),  # --target wins over either reading
+])
+def test_the_simulated_observers_choose_as_the_reading_says(monkeypatch, reading, target,
+                                                            expected):
+    """Issue 24 item 7: the text's reading (P1 1, P2 4) is an option; labels stay default."""
+    def capture(participant, size, rng_seed, chosen_basket=None, **kwargs):
+        raise _Chosen(chosen_basket)
+
+    monkeypatch.setattr(s1, "simulate_participant", capture)
+    config = s1.Seed001Config(chosen_baskets=reading, sim_target=target)
+    for participant, basket in expected.items():
+        with pytest.raises(_Chosen) as chosen:
+            s1.simulation_participant(participant, config, 0)
+        assert chosen.value.args == (basket,)
+    assert s1.Seed001Config().chosen_baskets == "labels"
+    assert s1.replay_participant("P1", s1.Seed001Config(
+        runs=2, selection_worlds=2, chosen_baskets=reading), 0)[0]["chosen_basket"] == 4
+
+
 def test_learners_are_scored_on_transfer_but_told_only_calibration(monkeypatch):
     seen = []
     original = s1.run_target_posterior
@@ -208,7 +234,8 @@ def test_cli_writes_the_run_and_refuses_bad_input(tmp_path):
     assert "not yet built" not in result.output
     assert json.loads((out / "seed001.json").read_text())["config"]["runs"] == 20
     for args in (["--runs", "0"], ["--size", "huge"], ["--runs", "x"],
-                 ["--participant", "P3"], ["--target", "0"], ["--target", "6"]):
+                 ["--participant", "P3"], ["--target", "0"], ["--target", "6"],
+                 ["--chosen-baskets", "rows"]):
         bad = tmp_path / "bad"
         result = runner.invoke(experiment_app, ["seed001", *args, "--out", str(bad)])
         assert isinstance(result.exception, InputError), args

@@ -71,6 +71,8 @@ def _root(
 #: ``demo --size``'s choices (``experiments.seed000.study.SIZES``; a test keeps them equal),
 #: here so that a wrong value is told before the study is imported.
 DEMO_SIZES = ("small", "paper")
+#: ``demo --teaching-mode``'s choices (``experiments.seed000.study.TEACHING_MODES``).
+DEMO_TEACHING_MODES = ("expert", "automaton")
 
 
 @app.command()
@@ -82,6 +84,10 @@ def demo(
         None, help="New run directory (default: runs/seed000-<time>); never overwritten."),
     resume: Optional[Path] = typer.Option(
         None, help="Continue the stopped run in this directory (its size and seed are kept)."),
+    teaching_mode: str = typer.Option(
+        "expert", help="expert (the experts throw freely, the automaton learns from their "
+                       "throws) or automaton (the seed's step 2: the roulette wheel draws "
+                       "each teaching throw and the expert enacts it)."),
 ) -> None:
     """Run seed 000's closed loop on simulated experts, EEG and physics."""
     if resume is not None:  # the checks before the heavy imports
@@ -89,6 +95,7 @@ def demo(
             raise InputError("give either --out (a new run) or --resume (a stopped run), not both.")
     else:
         check_option("--size", size, DEMO_SIZES)
+        check_option("--teaching-mode", teaching_mode, DEMO_TEACHING_MODES)
         rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
     from neurocoach.experiments.seed000 import study as seed000
     from neurocoach.report.seed000_tables import all_tables
@@ -97,7 +104,7 @@ def demo(
     if resume is not None:
         run_dir, config, rng_seed = resume, None, 0
     else:
-        config = seed000.Seed000Config.preset(size)
+        config = seed000.Seed000Config.preset(size, teaching_mode=teaching_mode)
         run_dir = rd.new_run_dir(out, "seed000", resumable=True)
     columns = (TextColumn("[bold]seed 000 loop"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())

@@ -58,7 +58,12 @@ def seed001(
     participant: str = typer.Option("all", help="P1, P2 or all."),
     target: Optional[str] = typer.Option(
         None, help="Basket (1-5 from the left) the simulated observers choose; default "
-                   "the seed's (P1 4, P2 1). The replay keeps the seed's choices."),
+                   "the seed's, as --chosen-baskets reads them. The replay keeps the "
+                   "seed's choices."),
+    chosen_baskets: str = typer.Option(
+        "labels", help="labels (P1 chose basket 4, P2 basket 1: the tables' row labels) or "
+                       "text (P1 1, P2 4: section III.B's sentence), for the simulated "
+                       "observers; the replay always reads the labels."),
     simulation: bool = typer.Option(True, help="Also run the simulated observers."),
     decoder: Optional[Path] = typer.Option(
         None, help="A five-class detector file (.skops, e.g. a run's decoder_P1.skops) for "
@@ -73,6 +78,7 @@ def seed001(
 
     check_option("--size", size, s1.SIZES)
     check_option("--participant", participant, _PARTICIPANT_CHOICES)
+    check_option("--chosen-baskets", chosen_baskets, tuple(s1.CHOSEN_BASKET_READINGS))
     n_runs = None if runs is None else parse_int("--runs", runs, min_value=1,
                                                  max_value=MAX_SEED001_RUNS)
     rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
@@ -83,6 +89,7 @@ def seed001(
                      "sim_target": "--target", "decoder_path": "--decoder", "size": "--size"}):
         config = s1.Seed001Config.preset(size, runs=n_runs, participants=participants,
                                          simulate=simulation, sim_target=sim_target,
+                                         chosen_baskets=chosen_baskets,
                                          decoder_path=None if decoder is None else str(decoder))
     if decoder is not None:
         from neurocoach.experiments.seed001.simulation import load_trained_decoder

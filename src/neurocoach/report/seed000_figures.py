@@ -38,17 +38,35 @@ def _robot_by_state(results: dict[str, Any], path: Path) -> None:
 
 
 def _precision_by_distance(results: dict[str, Any], path: Path) -> None:
-    rows = results["robot"]["by_state"]
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for inches, marker in ((6, "o"), (8, "s"), (10, "^")):
-        means = [np.nanmean([r[f"within_{inches}in"] for r in rows
-                             if str(r["distance_ft"]) == d]) for d in DISTANCES]
-        ax.plot(DISTANCES, means, marker=marker, label=f'within {inches}"')
-    ax.set_xlabel("distance of the box (ft)")
-    ax.set_ylabel("share of robot throws")
-    ax.set_ylim(0, 1)
-    ax.set_title("Robot precision (seed 000 Fig. 7 measure)")
-    ax.legend()
+    """Seed 000's Fig. 7: its bin on the left, the mean over each distance's nine bins right.
+
+    The paper prints no values for Fig. 7; its text's 81 % within 6 in (all states) is
+    drawn as the seed's reference line on both panels.
+    """
+    fig7 = results["robot"]["fig7"]
+    seed_within_6in = results["seed_reported"]["robot"]["within_6in_text"]
+    bin_ = fig7["bin"]
+    panels = (
+        ("by_distance", f"Fig. 7's bin: tilt [{bin_['tilt_deg'][0]:.0f}, "
+                        f"{bin_['tilt_deg'][1]:.0f}) deg, pan [{bin_['pan_deg'][0]:.0f}, "
+                        f"{bin_['pan_deg'][1]:.0f}) deg"),
+        ("all_bins_by_distance", "mean over the nine bins of each distance"),
+    )
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, (key, title) in zip(axes, panels, strict=True):
+        for inches, marker in ((6, "o"), (8, "s"), (10, "^")):
+            values = [fig7[key][d][f"within_{inches}in"] for d in DISTANCES]
+            ax.plot(DISTANCES, values, marker=marker, label=f'ours, within {inches}"',
+                    clip_on=False)
+        ax.axhline(seed_within_6in, color="k", linestyle="--", linewidth=1,
+                   label='seed 000 text: within 6", all states')
+        ax.set_xlabel("distance of the box (ft)")
+        ax.set_title(title, fontsize=9)
+        ax.set_ylim(0, 1.02)
+    axes[0].set_ylabel("share of robot throws")
+    axes[1].legend(fontsize=8, loc="lower left")
+    fig.suptitle("Robot precision (seed 000 Fig. 7; the paper prints no values for it)",
+                 fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

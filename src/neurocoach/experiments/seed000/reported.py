@@ -6,9 +6,22 @@ These are the paper's numbers, never ours: results files keep them under
 Table V's extracted text prints the distance labels on misaligned rows; its 36 rows are
 read in their printed order, nine per distance (4, 5, 6, 7 ft), each nine ordered tilt
 fastest, pan slowest, which is the order every distance block lists its (tilt, pan) bins.
+
+Table V's column, "Average % Success of throw / Ball entering the box, guided by Robot
+(Human Trainer)", is read as its title says (:data:`TABLE_V_READING`).
 """
 
 from __future__ import annotations
+
+#: Which of Table V's possible readings we take, and why (issue 24 item 5).
+TABLE_V_READING = (
+    "Table V's column is read as its title and header say: the share of throws entering "
+    "the box (through the ring), the robot's, with the human trainer's in parentheses; it "
+    "is compared with our success_rate. Its robot column averages 81.7 %, which is the "
+    "text's 'within 6 inches 81 %' and not its '78 % ... placed inside the box': the text "
+    "and the table disagree, and we keep the text's two numbers apart "
+    "(success_rate_text, within_6in_text) rather than guess which the table holds."
+)
 
 # Table V: (robot, human trainer) success per state, in printed order.
 _TABLE_V = [
@@ -41,7 +54,13 @@ SEED_REPORTED: dict = {
     },
     "teaching": {"expert_error_rate": 0.58, "expert_error_rate_sd": 0.06},
     "robot": {"success_rate_text": 0.78, "within_6in_text": 0.81,
-              "by_state": table_v_by_state()},
+              "by_state": table_v_by_state(),
+              "table_v_reading": TABLE_V_READING,
+              "fig7": {"bin": {"tilt_deg": [0.0, 10.0], "pan_deg": [-15.0, 0.0]},
+                       "values_printed": False,
+                       "note": "Fig. 7 (within 6, 8 and 10 in against distance, this bin) "
+                               "is drawn in the paper without its values in the text; the "
+                               "text gives 81 % within 6 in over all states"}},
     "coaching": {
         "by_distance": {
             "4": {"robot_within_6in": 0.92, "human_within_6in": 0.91},

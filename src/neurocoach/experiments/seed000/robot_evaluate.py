@@ -55,7 +55,7 @@ from neurocoach.experiments.seed000 import study as s0
 from neurocoach.experiments.seed000.reported import SEED_REPORTED
 from neurocoach.experiments.seed000.robot_coaching import coach_with_jaco
 from neurocoach.experiments.seed000.study import Seed000Config
-from neurocoach.experiments.seed000.summary import coaching_summary
+from neurocoach.experiments.seed000.summary import coaching_summary, fig7_summary
 from neurocoach.learn.automaton import PLANNING
 from neurocoach.learn.throw_library import plan_actions
 from neurocoach.people.throwers import (
@@ -342,6 +342,7 @@ def run(
                      [v for s in config.states for v in expert_success[s]]))}
         for inches in THRESHOLDS_IN:
             robot[f"within_{inches}in"] = _within(all_miss_a, inches)
+        robot["fig7"] = fig7_summary(rows)
         diff = np.array(landing_diff, dtype=float)
         physics = {
             "n_throws_compared": int(diff.size),
@@ -383,7 +384,7 @@ def run(
                               "coaching": SEED_REPORTED["coaching"],
                               "note": "Table V per state (robot, human trainer) and the "
                                       "text's 78 % in the box, 81 % within 6 in; Fig. 7 "
-                                      "is a plot of Table V with no further numbers"},
+                                      "is drawn without its values in the text"},
         }
         rd.write_json_exclusive(run_dir / RESULTS_FILENAME, results)
         store.set_status(run_id, "complete")

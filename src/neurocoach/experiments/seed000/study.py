@@ -71,6 +71,16 @@ logger = logging.getLogger(__name__)
 
 SIZES = ("small", "paper")
 TEACHING_MODES = ("expert", "automaton")
+#: Why each teaching mode is what it is; written into ``results.json`` (``teaching``).
+TEACHING_MODE_NOTES = {
+    "expert": "the default: the experts throw as they would and the automaton learns from "
+              "the measured, quantised throws. The seed's step 2 draws actions by the "
+              "roulette wheel, but its experts throw freely while the EEG grades them "
+              "(section II), and most of the 2^18 cells are throws nobody would make: "
+              "drawn ones send the experts far from the ring (docs/seed000.md).",
+    "automaton": "the seed's step 2: the automaton draws each teaching throw by its "
+                 "roulette wheel and the expert enacts the drawn cell.",
+}
 KIND = "seed000"
 
 _PANEL, _CALIBRATION, _TEACHING, _TEST, _COACHING = range(5)
@@ -557,6 +567,8 @@ def run(
         results = summarise(store, run_id, metrics, plan, len(library),
                             calibration.quantiser.n_actions)
         results["calibration"] = calibration.metrics["calibration"]
+        results["teaching"]["mode"] = config.teaching_mode
+        results["teaching"]["mode_note"] = TEACHING_MODE_NOTES[config.teaching_mode]
         results["teaching"]["expert_success_rate_by_expert"] = [
             float(np.mean([t.success for p, t in store.iter_trials(run_id, "teaching")
                            if p == f"expert-{e}"]))

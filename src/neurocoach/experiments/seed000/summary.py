@@ -27,6 +27,43 @@ def _rate(values: list[bool]) -> float:
     return float(np.mean(values)) if values else float("nan")
 
 
+def fig7_summary(by_state: list[dict[str, Any]]) -> dict[str, Any]:
+    """The values seed 000's Fig. 7 plots: one bin's robot throws within 6, 8 and 10 in.
+
+    Fig. 7 is the bin tilt [0, 10) deg, pan [-15, 0) deg (:data:`TABLE_VI_BIN`) at each
+    distance. The mean over a distance's nine bins is kept beside it
+    (``all_bins_by_distance``), the second panel of ``robot_precision_by_distance.png``.
+
+    Parameters
+    ----------
+    by_state : list of dict
+        Rows with ``state`` and ``within_{6,8,10}in`` (fractions; NaN where the state had
+        no throw), as ``robot.by_state``.
+
+    Returns
+    -------
+    dict
+        ``bin`` (``tilt_deg``, ``pan_deg``), ``by_distance`` and ``all_bins_by_distance``:
+        ``{"4": {"within_6in": ..., "within_8in": ..., "within_10in": ...}, ...}``.
+    """
+    in_bin: dict[str, dict[str, float]] = {}
+    all_bins: dict[str, dict[str, float]] = {}
+    for i, ft in enumerate(DISTANCES_FT):
+        rows = [r for r in by_state if r["state"] // 9 == i]
+        picked = [r for r in rows if divmod(r["state"] % 9, 3) == TABLE_VI_BIN]
+        key = str(ft)
+        in_bin[key], all_bins[key] = {}, {}
+        for inches in THRESHOLDS_IN:
+            name = f"within_{inches}in"
+            in_bin[key][name] = float(picked[0][name]) if picked else float("nan")
+            values = [r[name] for r in rows if np.isfinite(r[name])]
+            all_bins[key][name] = float(np.mean(values)) if values else float("nan")
+    description = state_description(0)
+    return {"bin": {"tilt_deg": list(description["tilt_deg"]),
+                    "pan_deg": list(description["pan_deg"])},
+            "by_distance": in_bin, "all_bins_by_distance": all_bins}
+
+
 def summarise(store: RunStore, run_id: int, detector_metrics: dict[str, Any],
               plan: np.ndarray, n_visited_cells: int, n_actions: int) -> dict[str, Any]:
     """Return the ``teaching``, ``robot``, ``coaching`` and ``detectors`` sections."""
@@ -63,6 +100,7 @@ def summarise(store: RunStore, run_id: int, detector_metrics: dict[str, Any],
     for inches in THRESHOLDS_IN:
         robot[f"within_{inches}in"] = _within(all_miss, inches)
     robot["by_state"] = by_state
+    robot["fig7"] = fig7_summary(by_state)
 
     return {
         "detectors": detector_metrics,

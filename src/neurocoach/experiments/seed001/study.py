@@ -88,6 +88,7 @@ __all__ = [
     "PARTICIPANTS",
     "RESULTS_FILENAME",
     "SEED001_CHOSEN_BASKET",
+    "CHOSEN_BASKET_READINGS",
     "SEED001_TRANSFER",
     "SEED_REPORTED",
     "SIZES",
@@ -145,6 +146,15 @@ SEED001_TRANSFER = {
 #: The basket each participant chose in the transfer task, 1-based from the left (per
 #: the seed's row labels: P1's Correct is the fourth row, P2's the first).
 SEED001_CHOSEN_BASKET = {"P1": 4, "P2": 1}
+#: The two readings of the seed's chosen baskets (issue 24 item 7). Section III.B says
+#: "Participant 1 selected the basket 1, whereas participant 2 selected the basket 4";
+#: the labels it gives next ("from left to right baskets": P1 Left-3 .. Right-1, P2
+#: Correct .. Right-4), Tables III-IV's rows and its "participant 2 chose the leftmost
+#: basket" put P1's choice 4th and P2's 1st. ``labels`` (the default) follows the labels;
+#: ``text`` the sentence, for the simulated observers only: the replay draws from the
+#: tables, whose rows only the labels' reading can place (P1's Left-3 needs three baskets
+#: left of the chosen one).
+CHOSEN_BASKET_READINGS = {"labels": SEED001_CHOSEN_BASKET, "text": {"P1": 1, "P2": 4}}
 #: Row labels of Tables III-IV.
 TRANSFER_ROW_LABELS = {"P1": ("Left-3", "Left-2", "Left-1", "Correct", "Right-1"),
                        "P2": ("Correct", "Right-1", "Right-2", "Right-3", "Right-4")}
@@ -256,7 +266,11 @@ class Seed001Config:
         experiments.
     sim_target : int or None
         Overrides the basket (1-5) every simulated participant chooses; ``None`` keeps
-        the seed's choices (P1 the 4th, P2 the 1st).
+        the seed's choices as ``chosen_baskets`` reads them.
+    chosen_baskets : {"labels", "text"}
+        Which reading of the seed's chosen baskets the simulated observers take
+        (:data:`CHOSEN_BASKET_READINGS`): ``labels`` P1 4, P2 1 (default); ``text`` P1
+        1, P2 4. The replay always takes ``labels``.
     decoder_path : str or None
         A five-class detector file (``.skops``, as this study writes) to use for the
         one simulated participant instead of training one; it must take the seed's
@@ -276,6 +290,7 @@ class Seed001Config:
     sim_calibration_trials: int = SIM_SIZES["small"]["calibration_trials"]
     sim_transfer_trials: int = SIM_SIZES["small"]["transfer_trials"]
     sim_target: int | None = None
+    chosen_baskets: str = "labels"
     decoder_path: str | None = None
 
     def __post_init__(self) -> None:
@@ -298,6 +313,7 @@ class Seed001Config:
         check_int("sim_transfer_trials", self.sim_transfer_trials, min_value=1)
         if self.sim_target is not None:
             check_int("sim_target", self.sim_target, min_value=1, max_value=N_BASKETS)
+        check_option("chosen_baskets", self.chosen_baskets, tuple(CHOSEN_BASKET_READINGS))
         if self.decoder_path is not None and len(self.participants) != 1:
             raise InputError("participants must name one participant ('P1' or 'P2') when a "
                              "decoder is given: a decoder is one participant's.",
@@ -482,6 +498,9 @@ def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
     for name, r in learners.items():
         logger.info("replay %s %s: found %.3f", participant, name, r["success_share"])
     return {"chosen_basket": chosen0 + 1,
+            "chosen_basket_reading": "labels (the tables' rows; see "
+                                     "CHOSEN_BASKET_READINGS: the text's reading cannot "
+                                     "place the rows)",
             "transfer_row_labels": list(TRANSFER_ROW_LABELS[participant]),
             "learners": learners, "selection": selection,
             "new_learner": selection["chosen"],
@@ -505,8 +524,10 @@ def simulation_participant(participant: str, config: Seed001Config, rng_seed: in
     i = PARTICIPANTS.index(participant)
     given = (None if config.decoder_path is None
              else load_trained_decoder(config.decoder_path))
+    target = (CHOSEN_BASKET_READINGS[config.chosen_baskets][participant]
+              if config.sim_target is None else config.sim_target)
     sim = simulate_participant(participant, config.sim_size, rng_seed,
-                               chosen_basket=config.sim_target,
+                               chosen_basket=target,
                                calibration_trials=config.sim_calibration_trials,
                                transfer_trials=config.sim_transfer_trials, decoder=given)
     chosen0 = sim["chosen_basket"] - 1

@@ -35,13 +35,19 @@ from neurocoach.eeg.detectors import (
     erd_epochs,
     errp_epochs,
     errp_window,
+    make_detector_pair,
     make_erd_detector,
     make_errp_detector,
     rbf_gamma,
     sensitivity_specificity,
 )
 from neurocoach.eeg.features import WaveletEnergy
-from neurocoach.eeg.simulate import EEGSimulatorParams, phase_slices, simulate_trials
+from neurocoach.eeg.simulate import (
+    TYPICAL_BLINK_UV,
+    EEGSimulatorParams,
+    phase_slices,
+    simulate_trials,
+)
 
 logger = logging.getLogger(__name__)
 N_TRIALS = 400
@@ -186,6 +192,28 @@ def test_pipelines_follow_the_paper_and_the_estimator_contract():
         assert c.get_params().keys() == pipe.get_params().keys()
         assert c.set_params(svm__C=2.0) is c and c.named_steps["svm"].C == 2.0
         assert pipe.named_steps["svm"].C != 2.0
+
+
+def test_the_blink_ica_sits_after_the_common_average_and_finds_the_blinks():
+    """Issue 24 item 2: seed 000's eye-blink ICA as an option of both pairs."""
+    for name in ("paper", "ours"):
+        erd, errp = make_detector_pair(name, ocular_ica=True)
+        for pipe in (erd, errp):
+            names = [n for n, _ in pipe.steps]
+            assert names.index("ocular_ica") == (names.index("car") + 1 if "car" in names
+                                                 else 0)
+        assert "ocular_ica" not in dict(make_detector_pair(name)[1].steps)
+    rng = np.random.default_rng(2)
+    n = 120
+    errp_labels = rng.random(n) < 0.5
+    blinking = EEGSimulatorParams(blink_uv=TYPICAL_BLINK_UV)
+    trials = simulate_trials(np.ones(n, bool), errp_labels, rng, blinking)
+    X, y = errp_epochs(trials, errp_labels)
+    _, errp = make_detector_pair("paper", ocular_ica=True)
+    errp.fit(X, y)
+    ica = errp.named_steps["ocular_ica"].ica_
+    assert len(ica.exclude) >= 1  # the blink component, found by its correlation with Fz
+    assert errp.predict(X).shape == (n,)
 
 
 def test_bad_input_raises_input_error(erd_data):

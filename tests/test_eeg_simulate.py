@@ -16,7 +16,10 @@ from neurocoach._validate import InputError
 from neurocoach.eeg.simulate import (
     SEED000_CHANNELS,
     SEED000_SFREQ_HZ,
+    TYPICAL_BLINK_UV,
     EEGSimulatorParams,
+    blink_field,
+    blink_waveform,
     draw_subject,
     n_times,
     phase_slices,
@@ -235,6 +238,32 @@ def test_snr_scales_task_signals_only():
     np.testing.assert_allclose(b - c, 2.0 * (a - c), atol=1e-15)
 
 
+def test_blinks_are_added_on_top_of_the_same_brain_signals():
+    """Issue 24 item 2: blinks (off by default) leave a trial's brain signals as they were."""
+    blinking = dataclasses.replace(P, blink_uv=TYPICAL_BLINK_UV)
+    n = 200
+    erd, errp = np.ones(n, bool), np.arange(n) % 2 == 0
+    brain = simulate_trials(erd, errp, np.random.default_rng(4), P)
+    both = simulate_trials(erd, errp, np.random.default_rng(4), blinking)
+    assert P.blink_uv == 0.0
+    blinks = both - brain
+    field = blink_field(blinking)
+    # one time course per trial, spread over the channels by the field
+    course = blinks[:, CH["Fz"]] / field[CH["Fz"]]
+    np.testing.assert_allclose(blinks, field[None, :, None] * course[:, None, :], atol=1e-18)
+    assert field[CH["Fz"]] > field[CH["Cz"]] > field[CH["Pz"]]
+    assert field[CH["Fz"]] == pytest.approx(0.38, abs=0.01)
+    # onsets: a Poisson process of blink_rate_hz over the trials' time; a lone blink
+    # peaks at blink_uv times the field (overlapping ones add up)
+    found = [scipy.signal.find_peaks(c, height=0.5 * TYPICAL_BLINK_UV * 1e-6)[1]
+             for c in course]
+    heights = np.concatenate([f["peak_heights"] for f in found])
+    expected = blinking.blink_rate_hz * n * n_times(P) / FS
+    assert abs(heights.size - expected) < 4 * np.sqrt(expected)
+    assert np.median(heights) == pytest.approx(TYPICAL_BLINK_UV * 1e-6, rel=0.05)
+    assert blink_waveform(FS).argmax() / FS == pytest.approx(0.12, abs=0.005)
+
+
 def test_bad_input_raises_input_error():
     ok = np.ones(3, bool)
     with pytest.raises(InputError, match="rng"):
@@ -253,6 +282,10 @@ def test_bad_input_raises_input_error():
         simulate_trials(np.ones(1, bool), np.ones(1, bool), np.random.default_rng(0),
                         EEGSimulatorParams(channels=("C3", "C4", "P3", "P4", "Fz", "Cz",
                                                      "XX")))
+    with pytest.raises(InputError, match="blink_uv"):
+        EEGSimulatorParams(blink_uv=-1.0)
+    with pytest.raises(InputError, match="blink_rate_hz"):
+        EEGSimulatorParams(blink_rate_hz=50.0)
     with pytest.raises(InputError, match="trials must have shape"):
         trials_to_raw(np.zeros((2, 7, 10)), np.zeros(2, bool))
 

@@ -191,5 +191,9 @@ def test_bad_config_values_are_refused_by_name():
         seed000.Seed000Config(teaching_mode="robot")
     with pytest.raises(InputError, match="detectors must be one of"):
         seed000.Seed000Config(detectors="magic")
+    with pytest.raises(InputError, match="blink_uv"):
+        seed000.Seed000Config(blink_uv=-5.0)
+    with pytest.raises(InputError, match="ocular_ica"):
+        seed000.Seed000Config(ocular_ica="yes")
     with pytest.raises(InputError, match="size must be one of"):
         seed000.Seed000Config.preset("huge")

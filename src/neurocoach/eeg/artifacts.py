@@ -14,13 +14,16 @@
 
 from __future__ import annotations
 
+import inspect
 import logging
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mne
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.exceptions import ConvergenceWarning
 
 from neurocoach._validate import InputError, check_float, check_int
 from neurocoach.eeg.montages import SEED001_FRONTAL_EOG_PROXIES, channel_indices
@@ -29,6 +32,13 @@ from neurocoach.eeg.preprocess import check_epochs, fitted_epochs
 __all__ = ["OcularICA", "remove_ocular_raw", "RejectionReport", "reject_by_amplitude"]
 
 logger = logging.getLogger(__name__)
+
+
+def _new_ica(seed: int, **kwargs) -> mne.preprocessing.ICA:
+    """MNE's ICA seeded by ``rng`` where this MNE has it (1.13 deprecates ``random_state``)."""
+    params = inspect.signature(mne.preprocessing.ICA).parameters
+    key = "rng" if "rng" in params else "random_state"
+    return mne.preprocessing.ICA(method="fastica", **{key: seed}, **kwargs)
 
 
 def _find_ocular(ica: mne.preprocessing.ICA, inst: mne.io.BaseRaw | mne.BaseEpochs,
@@ -60,6 +70,11 @@ class OcularICA(TransformerMixin, BaseEstimator):
         which the component counts as ocular (default 0.5).
     random_state : int
         Seed of the ICA.
+    max_iter : int
+        FastICA's iteration limit (default 400).
+    decim : int or None
+        Fit on every ``decim``-th sample only (MNE's ``ICA.fit(decim=)``); ``transform``
+        uses every sample. Default None: all.
 
     Attributes
     ----------
@@ -76,13 +91,16 @@ class OcularICA(TransformerMixin, BaseEstimator):
     def __init__(self, channels: Sequence[str] = (), sfreq_hz: float = 256.0,
                  eog_proxies: Sequence[str] = SEED001_FRONTAL_EOG_PROXIES,
                  n_components: int | float = 0.99, threshold: float = 0.5,
-                 random_state: int = 0) -> None:
+                 random_state: int = 0, max_iter: int = 400,
+                 decim: int | None = None) -> None:
         self.channels = channels
         self.sfreq_hz = sfreq_hz
         self.eog_proxies = eog_proxies
         self.n_components = n_components
         self.threshold = threshold
         self.random_state = random_state
+        self.max_iter = max_iter
+        self.decim = decim
 
     def _epochs(self, X: np.ndarray) -> mne.EpochsArray:
         info = mne.create_info(list(self.channels), float(self.sfreq_hz), ch_types="eeg")
@@ -98,9 +116,12 @@ class OcularICA(TransformerMixin, BaseEstimator):
         threshold = check_float("threshold", self.threshold, min_value=0.0, max_value=1.0,
                                 min_inclusive=False)
         epochs = self._epochs(X)
-        ica = mne.preprocessing.ICA(n_components=self.n_components, method="fastica",
-                                    random_state=self.random_state, max_iter=400)
-        ica.fit(epochs, verbose="error")
+        max_iter = check_int("max_iter", self.max_iter, min_value=1)
+        decim = None if self.decim is None else check_int("decim", self.decim, min_value=1)
+        ica = _new_ica(self.random_state, n_components=self.n_components, max_iter=max_iter)
+        with warnings.catch_warnings():  # FastICA's non-convergence on Gaussian sources
+            warnings.filterwarnings("ignore", category=ConvergenceWarning)
+            ica.fit(epochs, decim=decim, verbose="error")
         ica.exclude = _find_ocular(ica, epochs, self.eog_proxies, threshold)
         logger.info("OcularICA: %d of %d components removed as ocular", len(ica.exclude),
                     ica.n_components_)
@@ -130,8 +151,7 @@ def remove_ocular_raw(raw: mne.io.BaseRaw,
     proxies = eog or list(eog_proxies)
     channel_indices(raw.ch_names, proxies, what="EOG proxy")
     hp = raw.copy().load_data().filter(1.0, None, picks="all", verbose="error")
-    ica = mne.preprocessing.ICA(n_components=n_components, method="fastica",
-                                random_state=random_state, max_iter=400)
+    ica = _new_ica(random_state, n_components=n_components, max_iter=400)
     ica.fit(hp, picks="eeg", verbose="error")
     ica.exclude = _find_ocular(ica, hp, proxies, threshold)
     return ica.apply(raw.copy().load_data(), verbose="error"), list(ica.exclude)

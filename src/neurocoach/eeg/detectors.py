@@ -78,6 +78,7 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from neurocoach._validate import InputError, check_float, check_int, check_option
+from neurocoach.eeg.artifacts import OcularICA
 from neurocoach.eeg.features import AARFeatures, BinMeans, WaveletEnergy
 from neurocoach.eeg.preprocess import (
     DEFAULT_RIPPLE_DB,
@@ -160,11 +161,28 @@ def _check_band(band_hz: Sequence[float], sfreq_hz: float) -> tuple[float, float
     return lo, hi
 
 
-def _front(channels, sfreq_hz, band_hz, picks, order, ripple_db, window):
+#: The electrode that stands in for an EOG channel in the blink ICA: seed 000 records
+#: no EOG, and Fz is the most frontal of its seven electrodes.
+BLINK_PROXIES: tuple[str, ...] = ("Fz",)
+
+
+def blink_ica(channels: Sequence[str], sfreq_hz: float) -> OcularICA:
+    """Seed 000's eye-blink ICA (section III.D): components correlating with Fz removed.
+
+    FastICA through MNE, fitted on every 4th sample of the training epochs (200
+    iterations; 1.8 s for 400 trials here, against 13 s on every sample with 400, for the
+    same component found) and refitted in every cross-validation fold like any step.
+    """
+    return OcularICA(channels=tuple(channels), sfreq_hz=sfreq_hz, eog_proxies=BLINK_PROXIES,
+                     threshold=0.5, max_iter=200, decim=4)
+
+
+def _front(channels, sfreq_hz, band_hz, picks, order, ripple_db, window, ocular_ica=False):
     sfreq_hz = check_float("sfreq_hz", sfreq_hz, min_value=0.0, min_inclusive=False)
     lo, hi = _check_band(band_hz, sfreq_hz)
     steps = [
         ("car", CommonAverageReference()),
+        *([("ocular_ica", blink_ica(channels, sfreq_hz))] if ocular_ica else []),
         ("bandpass", ChebyshevBandpass(lo, hi, sfreq_hz, order, ripple_db, causal=True,
                                        initial_state="step")),
         ("pick", PickChannels(_channel_indices(channels, picks))),
@@ -193,6 +211,7 @@ def make_erd_detector(
     level: int = 5,
     details: Sequence[int] = (4, 5),
     wavelet_output: str = "percent",
+    ocular_ica: bool = False,
 ) -> Pipeline:
     """ERD/ERS (throw onset) detector of seed 000.
 
@@ -228,7 +247,7 @@ def make_erd_detector(
         ``(n_epochs, n_channels, n_times)`` in volts; ``predict`` gives 1 for ERD/ERS.
     """
     C = check_float("C", C, min_value=0.0, min_inclusive=False)
-    steps = _front(channels, sfreq_hz, band_hz, picks, order, ripple_db, window)
+    steps = _front(channels, sfreq_hz, band_hz, picks, order, ripple_db, window, ocular_ica)
     steps += [
         ("features", WaveletEnergy(wavelet=wavelet, level=level, details=tuple(details),
                                    output=wavelet_output)),
@@ -259,6 +278,7 @@ def make_errp_detector(
     update_coefficient: float = 0.0085,
     gamma: float | str = "scale",
     coef0: float = 1.0,
+    ocular_ica: bool = False,
 ) -> Pipeline:
     """ErrP (perceived failure) detector of seed 000.
 
@@ -302,7 +322,7 @@ def make_errp_detector(
     if gamma != "scale":
         gamma = check_float("gamma", gamma, min_value=0.0, min_inclusive=False)
     coef0 = check_float("coef0", coef0)
-    steps = _front(channels, sfreq_hz, band_hz, picks, order, ripple_db, window)
+    steps = _front(channels, sfreq_hz, band_hz, picks, order, ripple_db, window, ocular_ica)
     steps += [
         ("features", AARFeatures(order=aar_order, update_coefficient=update_coefficient)),
         ("scale", StandardScaler()),
@@ -474,6 +494,8 @@ def make_errp_detector_ours(
     order: int = 5,
     ripple_db: float = DEFAULT_RIPPLE_DB,
     bin_samples: int = 10,
+    ocular_ica: bool = False,
+    channels: Sequence[str] = SEED000_CHANNELS,
 ) -> Pipeline:
     """Our ErrP detector: the waveform itself, where the seed's pair sees spectra.
 
@@ -489,6 +511,7 @@ def make_errp_detector_ours(
     start = check_int("window[0]", window[0], min_value=0)
     stop = check_int("window[1]", window[1], min_value=start + 1)
     return Pipeline([
+        *([("ocular_ica", blink_ica(channels, sfreq_hz))] if ocular_ica else []),
         ("bandpass", ChebyshevBandpass(lo, hi, sfreq_hz, order, ripple_db, causal=True,
                                        initial_state="step")),
         ("window", TimeWindow(start, stop)),
@@ -501,15 +524,19 @@ DETECTOR_PAIRS: tuple[str, ...] = ("paper", "ours")
 """Named (ERD/ERS, ErrP) detector pairs: seed 000's chosen pairs, and ours."""
 
 
-def make_detector_pair(name: str = "ours") -> tuple[Pipeline, Pipeline]:
+def make_detector_pair(name: str = "ours", *, ocular_ica: bool = False
+                       ) -> tuple[Pipeline, Pipeline]:
     """Return unfitted ``(erd_detector, errp_detector)`` of the named pair.
 
     ``"paper"``: db4 energy shares + RBF SVM, AAR(7) + polynomial SVM, both after CAR
     and the 8-30 Hz Chebyshev (seed 000, Tables II-III). ``"ours"``: log energies of the
     mu and beta wavelet levels + RBF SVM (:data:`ERD_VARIANT`), and
-    :func:`make_errp_detector_ours`.
+    :func:`make_errp_detector_ours`. ``ocular_ica`` adds seed 000's eye-blink ICA
+    (:func:`blink_ica`) to both detectors, after the common average (ours: first).
     """
     check_option("detectors", name, DETECTOR_PAIRS)
     if name == "paper":
-        return make_erd_detector(), make_errp_detector()
-    return make_erd_detector(**ERD_VARIANT), make_errp_detector_ours()
+        return make_erd_detector(ocular_ica=ocular_ica), make_errp_detector(
+            ocular_ica=ocular_ica)
+    return (make_erd_detector(**ERD_VARIANT, ocular_ica=ocular_ica),
+            make_errp_detector_ours(ocular_ica=ocular_ica))

@@ -38,6 +38,19 @@ parameters in microvolts):
 * **ErrP**: three Gaussian-shaped components, positive-negative-positive, at fixed
   latencies after flight onset, with per-trial latency jitter and amplitude
   variation, scaled per channel (strongest at Cz).
+* **Eye blinks**: the seed removes them by ICA (its section III.D), so its recordings
+  had them. A blink is a 0.25 s Gaussian bump (peak 0.12 s after its onset, s.d.
+  45 ms, the shape of :mod:`neurocoach.eeg.simulate_seed001`'s) of ``blink_uv`` at the
+  frontal pole (midway between Fp1 and Fp2), decaying as ``exp(-d / blink_length_cm)``
+  with the distance ``d`` from it: 38 % of it at Fz, 17 % at Cz and 10 % at Pz with the
+  default 8 cm (our choice: a blink's field falls off from the eyes over the scalp, and
+  these shares are meant to be of the order seen at frontal and central sites, not
+  fitted to any recording). Onsets are a Poisson
+  process of ``blink_rate_hz`` (15 a minute: a resting rate) in each trial. The default
+  person does not blink (``blink_uv = 0``), so every number measured before blinks
+  existed stands; :data:`TYPICAL_BLINK_UV` (200 µV) is a typical blinker. Blinks are
+  drawn after every other part of a trial, so a trial's brain signals are the same for
+  the same seed with and without them.
 * ``snr`` scales the task-related signals and leaves the background alone: the ErrP
   amplitudes are multiplied by ``snr`` and the ERD/ERS power changes, taken in
   decibels, are multiplied by ``snr`` (a -50 % ERD, -3 dB, becomes -6 dB = -75 % at
@@ -62,6 +75,7 @@ from dataclasses import dataclass
 import mne
 import numpy as np
 import scipy.fft
+import scipy.signal
 
 from neurocoach._validate import InputError, check_float
 
@@ -71,9 +85,12 @@ __all__ = [
     "PHASES",
     "EEGSimulatorParams",
     "DEFAULT_PARAMS",
+    "TYPICAL_BLINK_UV",
     "draw_subject",
     "electrode_positions_m",
     "spatial_correlation",
+    "blink_field",
+    "blink_waveform",
     "phase_slices",
     "n_times",
     "simulate_trials",
@@ -187,6 +204,15 @@ class EEGSimulatorParams:
     errp_amplitude_cv: float = 0.3
     """Coefficient of variation of the per-trial ErrP amplitude (lognormal scale)."""
 
+    # --- eye blinks -----------------------------------------------------------------------
+    blink_uv: float = 0.0
+    """Blink peak at the frontal pole (midway between Fp1 and Fp2), µV; 0 (the default
+    person) for none; :data:`TYPICAL_BLINK_UV` for a typical blinker."""
+    blink_rate_hz: float = 0.25
+    """Poisson rate of blink onsets, 1/s (15 a minute)."""
+    blink_length_cm: float = 8.0
+    """Decay length of the blink field from the frontal pole, cm."""
+
     # --- overall -------------------------------------------------------------------------
     snr: float = 1.0
     """Task-signal knob: ErrP amplitudes x ``snr``, ERD/ERS power changes in dB x ``snr``."""
@@ -232,6 +258,10 @@ class EEGSimulatorParams:
         check_float("errp_jitter_s", self.errp_jitter_s, min_value=0.0)
         check_float("errp_amplitude_cv", self.errp_amplitude_cv, min_value=0.0)
         check_float("snr", self.snr, min_value=0.0, min_inclusive=False)
+        check_float("blink_uv", self.blink_uv, min_value=0.0)
+        check_float("blink_rate_hz", self.blink_rate_hz, min_value=0.0, max_value=5.0)
+        check_float("blink_length_cm", self.blink_length_cm, min_value=0.0,
+                    min_inclusive=False)
 
     @property
     def duration_s(self) -> float:
@@ -246,6 +276,9 @@ class EEGSimulatorParams:
 
 DEFAULT_PARAMS = EEGSimulatorParams()
 """The default simulated person."""
+
+TYPICAL_BLINK_UV: float = 200.0
+"""A typical blink's peak at the frontal pole, µV (``EEGSimulatorParams.blink_uv``)."""
 
 
 def _boundaries(params: EEGSimulatorParams) -> np.ndarray:
@@ -325,6 +358,36 @@ def _mixing_cached(channels: tuple[str, ...], montage: str, length_cm: float) ->
     dist_cm = 100.0 * np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=-1)
     corr = np.exp(-dist_cm / length_cm)  # Laplacian kernel: positive definite
     return np.linalg.cholesky(corr)
+
+
+@functools.lru_cache(maxsize=16)
+def _blink_field_cached(channels: tuple[str, ...], montage: str, length_cm: float
+                        ) -> np.ndarray:
+    ch_pos = _make_montage(montage).get_positions()["ch_pos"]
+    pole = (np.asarray(ch_pos["Fp1"]) + np.asarray(ch_pos["Fp2"])) / 2.0
+    dist_cm = 100.0 * np.linalg.norm(_positions_cached(channels, montage) - pole, axis=1)
+    return np.exp(-dist_cm / length_cm)
+
+
+def blink_field(params: EEGSimulatorParams = DEFAULT_PARAMS) -> np.ndarray:
+    """Share of a blink's frontal-pole amplitude at each channel, shape (n_channels,).
+
+    ``exp(-d / blink_length_cm)`` with ``d`` the distance (cm) from the point midway
+    between Fp1 and Fp2 on the template montage.
+    """
+    return _blink_field_cached(tuple(params.channels), params.montage,
+                               params.blink_length_cm).copy()
+
+
+#: A blink's time course at 1 (peak), sampled by :func:`blink_waveform`: a Gaussian bump
+#: peaking 0.12 s after onset with s.d. 45 ms, over 0.25 s.
+_BLINK_PEAK_S, _BLINK_SD_S, _BLINK_SPAN_S = 0.12, 0.045, 0.25
+
+
+def blink_waveform(sfreq_hz: float) -> np.ndarray:
+    """One blink's time course, peak 1, shape (round(0.25 * sfreq_hz),)."""
+    t = np.arange(int(round(_BLINK_SPAN_S * sfreq_hz))) / sfreq_hz
+    return np.exp(-0.5 * ((t - _BLINK_PEAK_S) / _BLINK_SD_S) ** 2)
 
 
 def spatial_correlation(params: EEGSimulatorParams = DEFAULT_PARAMS) -> np.ndarray:
@@ -568,6 +631,12 @@ def simulate_trials(
             wave += amp * np.exp(-0.5 * ((tt - lat) / width) ** 2)
         wave *= gain[:, None] * (_UV * params.snr)
         x[idx] += np.asarray(params.errp_weights)[None, :, None] * wave[:, None, :]
+
+    # eye blinks, drawn last (see the module notes)
+    if params.blink_uv > 0 and params.blink_rate_hz > 0:
+        onsets = (rng.random((n, T)) < params.blink_rate_hz / fs).astype(float)
+        blinks = scipy.signal.lfilter(blink_waveform(fs), [1.0], onsets, axis=-1)
+        x += (blink_field(params) * (params.blink_uv * _UV))[None, :, None] * blinks[:, None, :]
 
     logger.debug("simulated %d trials (%d moving, %d ErrP)", n, erd.sum(), errp.sum())
     return x

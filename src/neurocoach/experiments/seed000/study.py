@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from neurocoach._random import keyed_generator
-from neurocoach._validate import InputError, check_int, check_option, stored_config
+from neurocoach._validate import InputError, check_float, check_int, check_option, stored_config
 from neurocoach.bci.feedback import Feedback, FeedbackDecoder
 from neurocoach.bci.source import SimulatedSession, TrialRecording, simulated_recordings
 from neurocoach.eeg import detectors as det
@@ -124,6 +124,14 @@ class Seed000Config:
         are near chance (see the README), so ours is the default.
     teaching_mode : {"expert", "automaton"}
         Who chooses each teaching throw (see :func:`teach`).
+    blink_uv : float
+        The simulated experts' blinks at the frontal pole, µV
+        (:attr:`~neurocoach.eeg.simulate.EEGSimulatorParams.blink_uv`); 0 (default):
+        no blinks.
+    ocular_ica : bool
+        Seed 000's eye-blink ICA in both detector pairs
+        (:func:`neurocoach.eeg.detectors.blink_ica`); off by default (see
+        docs/seed000.md: on seven electrodes it removes more brain signal than blink).
     alpha, reward, penalty : float
         Automaton constants (seed 000: 0.05, +0.01, -0.01).
     """
@@ -140,6 +148,8 @@ class Seed000Config:
     planning: str = "probability"
     detectors: str = "ours"
     teaching_mode: str = "expert"
+    blink_uv: float = 0.0
+    ocular_ica: bool = False
     alpha: float = 0.05
     reward: float = 0.01
     penalty: float = -0.01
@@ -157,6 +167,9 @@ class Seed000Config:
         check_option("planning", self.planning, PLANNING)
         check_option("detectors", self.detectors, det.DETECTOR_PAIRS)
         check_option("teaching_mode", self.teaching_mode, TEACHING_MODES)
+        check_float("blink_uv", self.blink_uv, min_value=0.0, max_value=1000.0)
+        if not isinstance(self.ocular_ica, bool):
+            raise InputError(f"ocular_ica must be true or false; got {self.ocular_ica!r}.")
 
     @classmethod
     def preset(cls, size: str, **overrides: Any) -> Seed000Config:
@@ -189,7 +202,8 @@ class Panel:
 
 def make_panel(config: Seed000Config, rng_seed: int) -> Panel:
     experts = make_expert_panel(config.n_experts, keyed_generator(rng_seed, _PANEL, 0))
-    brains = [draw_subject(keyed_generator(rng_seed, _PANEL, 1, e), DEFAULT_PARAMS)
+    person = dataclasses.replace(DEFAULT_PARAMS, blink_uv=float(config.blink_uv))
+    brains = [draw_subject(keyed_generator(rng_seed, _PANEL, 1, e), person)
               for e in range(config.n_experts)]
     return Panel(experts, brains)
 
@@ -228,7 +242,7 @@ def calibrate(config: Seed000Config, panel: Panel, rng_seed: int) -> Calibration
     X_errp, y_errp = det.errp_epochs(trials_v, failed, DEFAULT_PARAMS)
     metrics: dict[str, Any] = {}
     for p, pair in enumerate(det.DETECTOR_PAIRS):
-        erd_pipe, errp_pipe = det.make_detector_pair(pair)
+        erd_pipe, errp_pipe = det.make_detector_pair(pair, ocular_ica=config.ocular_ica)
         for name, pipe, X, y in (("erd", erd_pipe, X_erd, y_erd),
                                  ("errp", errp_pipe, X_errp, y_errp)):
             scores = det.cross_validate_detector(
@@ -236,7 +250,7 @@ def calibrate(config: Seed000Config, panel: Panel, rng_seed: int) -> Calibration
                 rng=keyed_generator(rng_seed, _CALIBRATION, 1000 + 2 * p + (name == "errp")))
             metrics.setdefault(pair, {})[name] = {
                 k: v for k, v in scores.items() if k != "y_pred"}
-    erd, errp = det.make_detector_pair(config.detectors)
+    erd, errp = det.make_detector_pair(config.detectors, ocular_ica=config.ocular_ica)
     erd.fit(X_erd, y_erd)
     errp.fit(X_errp, y_errp)
     decoder = FeedbackDecoder(erd, errp)

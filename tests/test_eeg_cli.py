@@ -53,13 +53,16 @@ def test_seed001_benchmark_tables_on_a_small_dataset(tmp_path, monkeypatch):
     monkeypatch.setattr(bench, "N_PERMUTATIONS", {"small": 2, "paper": 2})
     data = tmp_path / "data"
     data.mkdir()
+    # EDF holds no electrode positions: the topographies place the channels on the
+    # 10-20 template (this crashed with "No digitization points found")
     write_dataset(simulate_dataset("seed001", 2, 1, n_sessions=1, runs_per_session=1), data,
-                  "fif")
+                  "edf")
     out = tmp_path / "bench"
     out.mkdir()
     result = bench.run_benchmark(bench.BenchmarkConfig("seed001", data=str(data)), out,
                                  rng_seed=1)
     assert result["n_trials"] == 100 and result["n_subjects"] == 2
+    assert (out / "seed001_topographies.png").stat().st_size > 1000
     conf = result["tables"]["confusion"]
     assert len(conf) == 2
     for mat in conf.values():

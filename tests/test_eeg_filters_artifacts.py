@@ -168,3 +168,16 @@ def test_anova_channel_selector_finds_the_informative_channel():
     assert sel.selected_.tolist() == [3] and sel.transform(X).shape == (60, 1, 40)
     with pytest.raises(InputError, match="needs at least two"):
         AnovaChannelSelector(n_channels=1).fit(X, np.zeros(60))
+
+
+def test_template_positions_are_added_only_where_a_recording_has_none():
+    from neurocoach.eeg.montages import with_template_positions
+
+    bare = mne.create_info(["Fz", "CZ", "pz", "EOG-left"], 256.0, "eeg")  # an EDF's names
+    placed = with_template_positions(bare)
+    assert placed is not bare
+    locs = {ch["ch_name"]: ch["loc"][:3] for ch in placed["chs"]}
+    assert all(np.any(locs[name] != 0) for name in ("Fz", "CZ", "pz"))  # case ignored
+    assert not np.any(np.nan_to_num(locs["EOG-left"]))  # unknown: left unplaced
+    assert with_template_positions(placed) is placed  # positions kept as they are
+    assert with_template_positions(mne.create_info(["X1", "X2"], 256.0, "eeg")) is None

@@ -128,13 +128,24 @@ def test_runs_are_reproducible_from_the_seed():
     np.testing.assert_array_equal(out[0].planned_success[40], out[1].planned_success[40])
 
 
-def test_ci95_is_the_student_t_interval():
+def test_ci95_is_scipy_s_percentile_bootstrap_and_stays_in_the_values_range():
+    """Issue 25 item 6: a ratio of successes got the t-interval [-0.017, 0.162]."""
     v = np.array([0.8, 0.9, 0.85, 0.95, 0.7])
     mean, (lo, hi) = mean_and_ci95(v)
-    ref = stats.t.interval(0.95, len(v) - 1, loc=v.mean(), scale=stats.sem(v))
+    ref = stats.bootstrap((v,), np.mean, method="percentile", rng=np.random.default_rng(0))
     assert mean == pytest.approx(v.mean())
-    assert (lo, hi) == pytest.approx(ref)
+    assert (lo, hi) == pytest.approx(tuple(ref.confidence_interval))
+    assert mean_and_ci95(v) == (mean, (lo, hi))  # seeded
+    mostly_zero = np.array([0.0] * 9 + [0.7])
+    _, (lo, hi) = mean_and_ci95(mostly_zero)
+    t_low = stats.t.interval(0.95, 9, loc=mostly_zero.mean(), scale=stats.sem(mostly_zero))[0]
+    assert t_low < 0.0 <= lo < hi <= 0.7
+    big = np.random.default_rng(3).normal(0.5, 0.1, 2000)  # near the t-interval when n is big
+    _, (lo, hi) = mean_and_ci95(big)
+    t = stats.t.interval(0.95, big.size - 1, loc=big.mean(), scale=stats.sem(big))
+    assert (lo, hi) == pytest.approx(t, abs=0.002)
     assert mean_and_ci95([0.5]) == (0.5, (0.5, 0.5))
+    assert mean_and_ci95([0.2, 0.2]) == (0.2, (0.2, 0.2))
 
 
 def test_bad_input_is_refused():

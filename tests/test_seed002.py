@@ -160,6 +160,22 @@ def test_convergence_of_a_flat_curve_is_at_once_and_late_swings_delay_it():
         s2.convergence([])
 
 
+def test_the_max_after_convergence_is_never_below_the_final_test():
+    """Issue 25 item 6: the table printed a max (10-episode evaluations) under the mean."""
+    spec = {"algo": "tqc_her", "stage": 3, "condition": "bocce:0.4", "eeg_model": None,
+            "eeg_accuracy": None, "seed_index": 0}
+    evals = [{"test_success": v, "episodes": 10 * i, "timesteps": 500 * i}
+             for i, v in enumerate([0.0, 0.3, 0.4, 0.4, 0.4])]
+    result = {"spec": spec, "evals": evals, "final_test_success": 0.7,
+              "final_test_successes": [1.0] * 7 + [0.0] * 3, "run_id": "r0",
+              "timesteps": 2000, "train_episodes": [0] * 40, "wall_s": 1.0}
+    (row,) = s2.summarize([result])
+    assert row["test_success_mean"] == pytest.approx(0.7)
+    assert row["test_success_max"] == pytest.approx(0.7)
+    assert row["test_success_max"] >= row["test_success_mean"]
+    assert row["test_success_mean_after_convergence"] == pytest.approx(0.4)
+
+
 # -- the plan -----------------------------------------------------------------------------
 def test_small_plan_has_stages_table_and_eeg_runs_without_her():
     config = s2.Seed002Config.preset("small")

@@ -13,6 +13,7 @@ movement artifact that contaminates the frontal and temporal electrodes.
 from __future__ import annotations
 
 import logging
+import warnings
 from collections.abc import Sequence
 
 import mne
@@ -31,6 +32,7 @@ __all__ = [
     "channel_indices",
     "BipolarMontage",
     "bipolar_raw",
+    "with_template_positions",
 ]
 
 logger = logging.getLogger(__name__)
@@ -146,3 +148,28 @@ def bipolar_raw(raw: mne.io.BaseRaw,
         ch_name=bipolar_names(pairs), drop_refs=False, copy=True, verbose="error",
     )
     return out.pick(bipolar_names(pairs))
+
+
+def _has_positions(info: mne.Info) -> bool:
+    locs = [info["chs"][i]["loc"][:3] for i in mne.pick_types(info, eeg=True)]
+    return any(np.all(np.isfinite(loc)) and np.any(loc != 0) for loc in locs)
+
+
+def with_template_positions(info: mne.Info) -> mne.Info | None:
+    """``info`` if its EEG channels have positions, else a copy placed on MNE's template.
+
+    An EDF or BrainVision file often carries channel names but no positions; plots of
+    topographies need them. The template is ``colin27_1020`` (``standard_1020`` on MNE
+    before 1.13), matched by name without regard to case; channels it does not know stay
+    unplaced. Returns None when no EEG channel can be placed.
+    """
+    if _has_positions(info):
+        return info
+    builtin = mne.channels.get_builtin_montages()
+    name = "colin27_1020" if "colin27_1020" in builtin else "standard_1020"
+    with warnings.catch_warnings():  # MNE 1.13 deprecates the 'standard_*' names
+        warnings.filterwarnings("ignore", message=".*Montage name.*deprecated.*")
+        montage = mne.channels.make_standard_montage(name)
+    placed = info.copy()
+    placed.set_montage(montage, on_missing="ignore", match_case=False, verbose="error")
+    return placed if _has_positions(placed) else None

@@ -447,11 +447,29 @@ def oracle_ratio(planned_success, oracle_success) -> np.ndarray:
     return planned.sum(axis=1) / oracle.sum()
 
 
-def mean_and_ci95(values) -> tuple[float, tuple[float, float]]:
-    """Mean and 95 % Student-t interval of per-run values (a point for one run)."""
+def mean_and_ci95(values, *, n_resamples: int = 9999) -> tuple[float, tuple[float, float]]:
+    """Mean and 95 % percentile-bootstrap interval of per-run values (a point for one run).
+
+    scipy's :func:`scipy.stats.bootstrap` (``method="percentile"``, seeded: the same
+    values give the same interval). A percentile interval lies within the values' range,
+    so the interval of a ratio of successes is never negative, where a Student-t
+    interval of a few runs that mostly score 0 is (issue 25: [-0.017, 0.162]).
+
+    Parameters
+    ----------
+    values : array-like of shape (n_runs,)
+    n_resamples : int
+
+    Returns
+    -------
+    mean : float
+    (low, high) : tuple of float
+    """
     v = np.asarray(values, dtype=float)
     mean = float(v.mean())
-    if len(v) < 2:
+    if len(v) < 2 or np.all(v == v[0]):
         return mean, (mean, mean)
-    half = float(stats.t.ppf(0.975, len(v) - 1) * v.std(ddof=1) / np.sqrt(len(v)))
-    return mean, (mean - half, mean + half)
+    result = stats.bootstrap((v,), np.mean, n_resamples=n_resamples, method="percentile",
+                             vectorized=True, rng=np.random.default_rng(0))
+    low, high = result.confidence_interval
+    return mean, (float(low), float(high))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import matplotlib
@@ -11,7 +12,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mne  # noqa: E402
 import numpy as np  # noqa: E402
 
+from neurocoach.eeg.montages import with_template_positions  # noqa: E402
 from neurocoach.report.erp_figures import erp_contrast  # noqa: E402
+
+logger = logging.getLogger(__name__)
 
 __all__ = ["accuracy_vs_snr", "errp_grand_average", "seed000_classifiers", "seed001_erps"]
 
@@ -87,21 +91,12 @@ def seed001_erps(out: Path, per_subject: list[dict], confusion: dict,
     names.append("seed001_erp_cz_anova.png")
     # topographies of error minus correct at the artifact peak and at N3
     first = per_subject[0]
-    full, y, t = first["epochs_v"], first["y"], first["t_s"]
-    diff = full[y != 2].mean(0) - full[y == 2].mean(0)
-    lr = full[y < 2].mean(0) - full[y > 2].mean(0)
-    fig, axes = plt.subplots(1, 3, figsize=(9, 3))
-    for ax, (title, data, lat) in zip(axes, (("error - correct, 0.40 s (N3)", diff, 0.40),
-                                             ("left - right errors, 0.26 s (saccade)", lr, 0.26),
-                                             ("left - right errors, 0.45 s", lr, 0.45)),
-                                      strict=True):
-        k = int(np.argmin(np.abs(t - lat)))
-        mne.viz.plot_topomap(data[:, k] * 1e6, first["info"], axes=ax, show=False)
-        ax.set_title(title, fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "seed001_topographies.png", dpi=110)
-    plt.close(fig)
-    names.append("seed001_topographies.png")
+    info = with_template_positions(first["info"])
+    if info is None:
+        logger.warning("seed001_topographies.png not drawn: no channel of the recording has "
+                       "a position, and none is named as on the 10-20 template")
+    else:
+        names.append(_topographies(out, first, info))
     if confusion:
         fig, axes = plt.subplots(1, len(confusion), figsize=(4.5 * len(confusion), 4),
                                  squeeze=False)
@@ -119,6 +114,25 @@ def seed001_erps(out: Path, per_subject: list[dict], confusion: dict,
         plt.close(fig)
         names.append("seed001_confusion.png")
     return names
+
+
+def _topographies(out: Path, first: dict, info: mne.Info) -> str:
+    """``seed001_topographies.png``: error - correct and left - right at three latencies."""
+    full, y, t = first["epochs_v"], first["y"], first["t_s"]
+    diff = full[y != 2].mean(0) - full[y == 2].mean(0)
+    lr = full[y < 2].mean(0) - full[y > 2].mean(0)
+    fig, axes = plt.subplots(1, 3, figsize=(9, 3))
+    for ax, (title, data, lat) in zip(axes, (("error - correct, 0.40 s (N3)", diff, 0.40),
+                                             ("left - right errors, 0.26 s (saccade)", lr, 0.26),
+                                             ("left - right errors, 0.45 s", lr, 0.45)),
+                                      strict=True):
+        k = int(np.argmin(np.abs(t - lat)))
+        mne.viz.plot_topomap(data[:, k] * 1e6, info, axes=ax, show=False)
+        ax.set_title(title, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "seed001_topographies.png", dpi=110)
+    plt.close(fig)
+    return "seed001_topographies.png"
 
 
 def errp_grand_average(out: Path, X: np.ndarray, y: np.ndarray, subj: np.ndarray,

@@ -150,6 +150,20 @@ def success_spread(row: dict[str, Any]) -> float:
     return float(np.sqrt(p * (1 - p) / max(int(row["final_test_episodes"]), 1)))
 
 
+def spread_caption(rows: list[dict[str, Any]]) -> str:
+    """What the error bars of :func:`success_spread` are, for these rows.
+
+    "s.e. over seeds" only where every row has two seeds or more; one seed per row is
+    the binomial s.e. of its final episodes; a mix says both.
+    """
+    counts = {len(r["per_seed"]) >= 2 for r in rows}
+    if counts == {True}:
+        return "mean, s.e. over seeds; dots: seeds"
+    if counts == {False}:
+        return "one seed: binomial s.e. of its final test episodes"
+    return "mean, s.e. over seeds (one seed: binomial over its episodes); dots: seeds"
+
+
 def eeg_fig(path: Path, eeg_rows: list[dict[str, Any]]) -> None:
     """Final test success against decoder accuracy, per reward model.
 
@@ -180,7 +194,7 @@ def eeg_fig(path: Path, eeg_rows: list[dict[str, Any]]) -> None:
     ax.set_xlabel("decoder balanced accuracy")
     ax.set_ylabel("test success (true outcome)")
     ax.set_ylim(-0.02, 1.02)
-    ax.legend(fontsize=8, title="mean, s.e. over seeds; dots: seeds", title_fontsize=7)
+    ax.legend(fontsize=8, title=spread_caption(eeg_rows), title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -18,9 +18,9 @@ The experiment, as a function of a config that returns ``compare.json``:
    (:class:`~neurocoach.learn.throw_actions.JunctionCells`, thrown through physics
    one throw at a time, so on fewer runs in the small size).
 4. **The rows**: per learner, accuracy and budget, the planned throw's success over the
-   oracle's (mean over runs, 95 % t-interval), and the Fig. 6 curves: the share of
-   (run, state) pairs whose trial-``t`` action is a winning action (within
-   :data:`WINNING_MARGIN` of the best grid action's evaluated success).
+   oracle's (mean over runs, 95 % percentile-bootstrap interval), and the Fig. 6
+   curves: the share of (run, state) pairs whose trial-``t`` action is a winning
+   action (within :data:`WINNING_MARGIN` of the best grid action's evaluated success).
 
 Seed 000's rules on its own action space: the 2**18 junction cells are enacted as their
 centres (see :mod:`neurocoach.learn.throw_actions`); on the grid they act over the same

@@ -45,7 +45,9 @@ at the first evaluation after which the smoothed curve stays within ``tolerance`
 (0.05) of that final level. ``episodes_to_converge`` counts training episodes (all
 environments) up to that evaluation; ``test_success_max`` and
 ``test_success_mean_after_convergence`` are the max and mean of the raw curve from
-there on.
+there on, the max taken with the final test too (the run's last evaluation, on
+``n_final_episodes`` episodes: a curve of 10-episode evaluations could otherwise print
+a max below the final mean).
 
 Results rows (``seed002.json`` ``results``)
 -------------------------------------------
@@ -302,7 +304,8 @@ def _run_summary(result: dict[str, Any], window: int, tol: float) -> dict[str, A
             "converged_eval": conv["index"],
             "episodes_to_converge": evals[conv["index"]]["episodes"],
             "timesteps_to_converge": evals[conv["index"]]["timesteps"],
-            "test_success_max": conv["max_after"],
+            # the final test is the run's last evaluation: a max below it is no max
+            "test_success_max": max(conv["max_after"], float(result["final_test_success"])),
             "test_success_mean_after_convergence": conv["mean_after"],
             "final_level": conv["final_level"], "timesteps": result["timesteps"],
             "demonstration_transitions": int((result.get("demonstrations") or {})

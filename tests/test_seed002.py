@@ -345,6 +345,25 @@ def test_a_run_killed_after_a_checkpoint_resumes_from_it(tmp_path):
     assert again == result
 
 
+def test_ppo_on_a_perfect_decoder_s_raw_reward_trains_as_on_the_env_s_reward(tmp_path):
+    """Issue 25 item 6: PPO got 0.00 on the EEG reward at accuracy 1.0 and 0.40 on the
+    env's. The rewards are the same; the runs were seeded by their ids, so the EEG run
+    was another seed. Now both draw the same streams and train alike."""
+    settings = dict(cfg.algorithm_settings("ppo", "small"), net_arch={"pi": [16], "vf": [16]},
+                    n_steps=64,
+                    batch_size=32)
+    kwargs = dict(algo_class="PPO", her=False, settings=settings, rng_seed=0,
+                  total_timesteps=256, eval_freq=128, n_eval_episodes=1, n_final_episodes=2,
+                  checkpoint_freq=10_000, subproc=False)
+    plain = RunSpec("ppo", 1, "default:0.1", 0)
+    eeg = RunSpec("ppo", 1, "default:0.1", 0, eeg_model="raw", eeg_accuracy=1.0)
+    assert plain.run_id != eeg.run_id and plain.learner_key == eeg.learner_key
+    a = train_run(plain, tmp_path / plain.run_id, **kwargs)
+    b = train_run(eeg, tmp_path / eeg.run_id, **kwargs)
+    for key in ("evals", "train_episodes", "final_test_successes", "final_test_return"):
+        assert a[key] == b[key], key
+
+
 def test_behaviour_cloning_is_not_offered_for_eeg_rewards():
     # BC never sees a reward, so a decoded one would change nothing
     assert "bc" in cfg.ALGORITHM_NAMES and "bc" not in cfg.EEG_ALGORITHMS

@@ -71,6 +71,19 @@ class RunSpec:
         return f"{self.algo}-s{self.stage}-{cond}{eeg}-seed{self.seed_index}"
 
     @property
+    def learner_key(self) -> str:
+        """Key of the model, env and demo streams: the run without its reward model.
+
+        An EEG run draws the networks, episodes and demonstrations that the same run on
+        the env's reward draws (common random numbers), so the two differ by the
+        rewards alone: at accuracy 1.0 with the raw reward they train alike. (Before
+        2026-12-24 these streams were keyed by :attr:`run_id`, so an EEG run was also
+        another seed.)
+        """
+        cond = self.condition.replace(":", "_")
+        return f"{self.algo}-s{self.stage}-{cond}-seed{self.seed_index}"
+
+    @property
     def eval_key(self) -> str:
         """Key of the evaluation streams: shared by all algorithms of a stage/condition/seed."""
         return f"s{self.stage}|{self.condition}|seed{self.seed_index}"
@@ -86,9 +99,10 @@ def _int_seed(seq: np.random.SeedSequence) -> int:
 
 
 def run_seeds(rng_seed: int, spec: RunSpec) -> dict[str, int]:
-    """A run's integer seeds: ``model``, ``env`` and ``demo`` of its own, ``eval_base``
-    and ``final_base`` shared by every algorithm of its stage, condition and seed."""
-    own = {k: _int_seed(stream_seed(rng_seed, f"{k}|" + spec.run_id))
+    """A run's integer seeds: ``model``, ``env`` and ``demo`` of its learner (shared with
+    its twin on another reward, :attr:`RunSpec.learner_key`), ``eval_base`` and
+    ``final_base`` shared by every algorithm of its stage, condition and seed."""
+    own = {k: _int_seed(stream_seed(rng_seed, f"{k}|" + spec.learner_key))
            for k in ("model", "env", "demo")}
     return {**own, **{f"{k}_base": _int_seed(stream_seed(rng_seed, f"{k}|" + spec.eval_key))
                       for k in ("eval", "final")}}

@@ -104,7 +104,11 @@ def test_decode_benchmark_seed000_on_a_written_dataset(tmp_path, monkeypatch):
     res = runner.invoke(decode_app, ["--paradigm", "seed000", "--data", str(data), "--out",
                                      str(out), "--seed", "3"])
     assert res.exit_code == 0, res.output
-    assert "svm_rbf (seed's)" in res.output and "96.15 %" in res.output
+    assert "svm_rbf (seed's)" in res.output and "96.15%" in res.output
+    # issue 25 item 4: readable at 80 columns, nothing cut, the features named in captions
+    table_lines = [line for line in res.output.splitlines() if line[:1] in "┏┃┡│└"]
+    assert "…" not in res.output and max(len(line) for line in table_lines) <= 80
+    assert "F1: wc" in res.output
     result = json.loads((out / "benchmark.json").read_text())
     for key in ("paradigm", "n_trials", "n_subjects", "cv", "rng_seed", "config", "versions",
                 "tables", "seed_reported"):

@@ -197,3 +197,19 @@ def test_bad_config_values_are_refused_by_name():
         seed000.Seed000Config(ocular_ica="yes")
     with pytest.raises(InputError, match="size must be one of"):
         seed000.Seed000Config.preset("huge")
+
+
+def test_the_printed_tables_fit_80_columns(tiny_run):
+    """Issue 25 item 4: nothing cut ("sensiti…", "[-15,…") or wrapped over lines."""
+    from rich.console import Console
+
+    from neurocoach.report.seed000_tables import all_tables
+
+    _, results = tiny_run
+    console = Console(width=80, record=True, file=open(os.devnull, "w"))
+    for table in all_tables(results):
+        console.print(table)
+    text = console.export_text()
+    assert "…" not in text
+    assert max(len(line) for line in text.splitlines()) <= 80
+    assert "paper ErrP: AAR(7) 8-30 Hz + poly SVM (g 1/n)" in " ".join(text.split())

@@ -126,6 +126,18 @@ def test_seed001_json_has_what_the_issue_asks_for(tmp_path):
     assert on_disk["simulation"]["built"] is False and on_disk["simulation"]["participants"] == {}
     assert on_disk["seed_reported"]["q_learning"]["P1"]["success_share"] == 0.92
     assert on_disk["config"]["q_learning"]["epsilon"] == 0.1
+    # issue 25 item 4: the printed table fits 80 columns, nothing cut
+    import os
+
+    from rich.console import Console
+
+    from neurocoach.report.seed001_tables import learner_table
+
+    console = Console(width=80, record=True, file=open(os.devnull, "w"))
+    console.print(learner_table(on_disk, "replay"))
+    text = console.export_text()
+    assert "…" not in text and max(len(line) for line in text.splitlines()) <= 80
+    assert "posterior_correct_only" in text and "92% in ~70 steps" in " ".join(text.split())
     for p in ("P1", "P2"):
         part = on_disk["replay"]["participants"][p]
         assert part["chosen_basket"] == s1.SEED001_CHOSEN_BASKET[p]

@@ -13,10 +13,13 @@ from pathlib import Path
 from typing import Optional
 
 import typer
+from rich.console import Console
 
 from neurocoach._validate import InputError, check_float, check_option, parse_int
 from neurocoach.cli._options import as_options
-from neurocoach.report.decode_tables import table_lines
+from neurocoach.report.decode_tables import SIMULATED_NOTE, benchmark_tables
+
+console = Console()
 
 __all__ = ["SIMULATE_FORMATS", "SIMULATE_PARADIGMS", "data_app", "decode_app"]
 
@@ -104,6 +107,12 @@ def benchmark(
         if made and not any(folder.iterdir()):
             folder.rmdir()
         raise
-    for line in table_lines(result):
-        typer.echo(line)
+    for table in benchmark_tables(result):
+        console.print(table)
+    for row in result["tables"]["classifiers"]:
+        if row["accuracy"] is None:
+            console.print(f"not fitted: {row['classifier']} on {row['feature']}: "
+                          f"{row.get('error', '')}", markup=False, highlight=False)
+    if "data" not in result["config"]:
+        typer.echo(SIMULATED_NOTE)
     typer.echo(f"Run directory: {folder} (benchmark.json, CSV tables, figures)")

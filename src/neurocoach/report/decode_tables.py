@@ -1,37 +1,75 @@
-"""``neurocoach decode benchmark``'s printed table: every decoder's accuracy, the seed's beside."""
+"""``neurocoach decode benchmark``'s printed tables: every decoder's accuracy, the seed's beside.
+
+One table per participant and detector, each 80 columns wide at most: the features are
+keyed ``F1``, ``F2``... in the table and named in full in its caption.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+from rich.table import Table
 
-__all__ = ["table_lines"]
+__all__ = ["benchmark_tables", "seed_value", "SIMULATED_NOTE"]
+
+#: Printed under the tables of a run on simulated data.
+SIMULATED_NOTE = ("Simulated accuracies say nothing about real data until real data is run "
+                  "(--data DIR).")
 
 
+def seed_value(result: dict, row: dict) -> str:
+    """The seed's published accuracy beside a row, where the seed printed one ("" else).
 
-def table_lines(result: dict) -> list[str]:
+    Seed 000: Table II's cell for the row's classifier, detector and feature. Seed 001:
+    the mean diagonal of the participant's Table I-II confusion, beside its five-class
+    AdaBoost row.
+    """
     rep = result["seed_reported"]
-    lines = [f"{'participant':<14}{'detector':<9}{'feature':<34}{'classifier':<22}{'cv':<11}"
-             f"{'acc':>6}{'bal':>6}{'auc':>6}  seed"]
-    for r in result["tables"]["classifiers"]:
-        seed = ""
-        if result["paradigm"] == "seed000" and r.get("source") == "seed000 Table II pair":
-            key = r["classifier"].split(" ")[0]
-            key = "svm" if key.startswith("svm") else key
-            v = rep["table_ii"].get(key, {}).get(r["detector"], {}).get(r["feature"])
-            seed = f"{100 * v:.2f} %" if v is not None else ""
-        elif result["paradigm"] == "seed001" and r.get("source") == "seed001 pair" \
-                and r["detector"] == "errp5":
-            p = r.get("participant", "")[:2]
-            m = rep["confusion"].get(p)
-            seed = f"{100 * np.mean(np.diag(m)):.2f} % (mean diagonal)" if m else ""
-        auc = "" if r["auc"] is None else f"{r['auc']:.2f}"
-        if r["accuracy"] is None:
-            numbers = f"{'not fitted: ' + r.get('error', '')[:60]}"
-        else:
-            numbers = f"{r['accuracy']:6.2f}{r['balanced_accuracy']:6.2f}{auc:>6}"
-        lines.append(f"{r.get('participant', ''):<14}{r['detector']:<9}{r['feature'][:33]:<34}"
-                     f"{r['classifier'][:21]:<22}{r['cv'][:10]:<11}{numbers}  {seed}")
-    if "data" not in result["config"]:
-        lines.append("Simulated accuracies say nothing about real data until real data is "
-                     "run (--data DIR).")
-    return lines
+    if result["paradigm"] == "seed000" and row.get("source") == "seed000 Table II pair":
+        key = row["classifier"].split(" ")[0]
+        key = "svm" if key.startswith("svm") else key
+        v = rep["table_ii"].get(key, {}).get(row["detector"], {}).get(row["feature"])
+        return f"{100 * v:.2f}%" if v is not None else ""
+    if result["paradigm"] == "seed001" and row.get("source") == "seed001 pair" \
+            and row["detector"] == "errp5":
+        m = rep["confusion"].get(row.get("participant", "")[:2])
+        return f"{100 * np.mean(np.diag(m)):.1f}%" if m else ""
+    return ""
+
+
+def benchmark_tables(result: dict) -> list[Table]:
+    """The benchmark's rows as rich tables, one per participant and detector.
+
+    Parameters
+    ----------
+    result : dict
+        What :func:`neurocoach.experiments.decode.benchmark.run_benchmark` returns
+        (``benchmark.json``).
+    """
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for row in result["tables"]["classifiers"]:
+        groups.setdefault((row.get("participant") or "pooled", row["detector"]), []).append(row)
+    seed_note = {"seed000": "seed: seed 000 Table II",
+                 "seed001": "seed: mean diagonal of seed 001 Tables I-II"}.get(
+                     result["paradigm"], "")
+    tables = []
+    for (participant, detector), rows in groups.items():
+        features = list(dict.fromkeys(r["feature"] for r in rows))
+        keys = {f: f"F{i + 1}" for i, f in enumerate(features)}
+        legend = "; ".join(f"{keys[f]}: {f}" for f in features)
+        table = Table(title=f"{result['paradigm']} benchmark: {participant}, {detector}",
+                      caption="; ".join(part for part in (legend, seed_note) if part))
+        table.add_column("", no_wrap=True)
+        table.add_column("classifier")
+        for name in ("cv", "acc", "bal", "auc", "seed"):
+            table.add_column(name, justify="left" if name == "cv" else "right", no_wrap=True)
+        for r in rows:
+            if r["accuracy"] is None:
+                numbers = ["not fitted", "", ""]
+                table.add_row(keys[r["feature"]], r["classifier"], r["cv"], *numbers, "")
+                continue
+            auc = "" if r["auc"] is None else f"{r['auc']:.2f}"
+            table.add_row(keys[r["feature"]], r["classifier"], r["cv"],
+                          f"{r['accuracy']:.2f}", f"{r['balanced_accuracy']:.2f}", auc,
+                          seed_value(result, r))
+        tables.append(table)
+    return tables

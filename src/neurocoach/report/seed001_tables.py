@@ -7,31 +7,43 @@ from rich.table import Table
 __all__ = ["confusion_table", "goal_lines", "learner_table", "replay_table"]
 
 
+def _short(name: str) -> str:
+    """A learner's printed name: ``target_adaptive_info_fixed`` -> ``info_fixed``."""
+    return name.removeprefix("target_").removeprefix("adaptive_")
+
+
 def learner_table(results: dict, path: str) -> Table:
     """Per participant and learner: found share (95 % CI) and steps, beside the seed's.
 
     ``path`` is ``"replay"`` or ``"simulation"``; the participant's ``new_learner``
-    (picked on calibration-only worlds) is starred.
+    (picked on calibration-only worlds) is starred. Fits 80 columns: the runs and the
+    seed's numbers go in the caption.
     """
     title = ("Seed 001 replay of Tables III-IV (learners know Tables I-II only)"
              if path == "replay" else
              "Seed 001 on simulated observers (learners know the simulated calibration only)")
-    table = Table(title=title)
+    reported = results["seed_reported"]["q_learning"]
+    parts = results[path]["participants"]
+    runs = sorted({r["runs"] for part in parts.values() for r in part["learners"].values()})
+    caption = (f"{'/'.join(map(str, runs))} runs per learner; * the participant's new "
+               "learner; info_* and thompson_*: target_adaptive_<actions>_<grid>")
+    if path == "replay":
+        caption += "; seed 001 reports Q-learning " + ", ".join(
+            f"{p} {reported[p]['success_share']:.0%} in ~{reported[p]['steps']} steps"
+            for p in parts if p in reported)
+    table = Table(title=title, caption=caption)
     table.add_column("", no_wrap=True)
     table.add_column("learner", no_wrap=True)
-    for column in ("found", "95 % CI", "median steps [95 % CI]", "runs", "seed reported"):
-        table.add_column(column)
-    reported = results["seed_reported"]["q_learning"]
-    for p, part in results[path]["participants"].items():
+    for column in ("found [95 % CI]", "median steps\n[95 % CI]"):
+        table.add_column(column, no_wrap=True)
+    for p, part in parts.items():
         for name, r in part["learners"].items():
-            seed = (f"{reported[p]['success_share']:.0%}, ~{reported[p]['steps']} steps"
-                    if name == "q_learning" and path == "replay" else "")
             star = " *" if name == part.get("new_learner") else ""
             lo, hi = r["median_steps_ci95"]
-            table.add_row(p, name.replace("target_", "") + star, f"{r['success_share']:.3f}",
-                          f"[{r['success_ci95'][0]:.3f}, {r['success_ci95'][1]:.3f}]",
-                          f"{r['median_steps']:.0f} [{lo:.0f}, {hi:.0f}]",
-                          str(r["runs"]), seed)
+            table.add_row(p, _short(name) + star,
+                          f"{r['success_share']:.3f} [{r['success_ci95'][0]:.3f}, "
+                          f"{r['success_ci95'][1]:.3f}]",
+                          f"{r['median_steps']:.0f} [{lo:.0f}, {hi:.0f}]")
     return table
 
 

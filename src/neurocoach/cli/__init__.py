@@ -6,7 +6,6 @@ internal failure.
 
 from __future__ import annotations
 
-import logging
 import sqlite3
 import sys
 from pathlib import Path
@@ -14,15 +13,9 @@ from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-)
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
+from neurocoach.cli import _logs
 
 app = typer.Typer(
     add_completion=False,
@@ -63,8 +56,14 @@ def _print_version(value: bool) -> None:
 def _root(
     version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
                                  help="Print neurocoach's version and exit."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Print only errors and the final "
+                               "summary (may also follow the command)."),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Also print library warnings "
+                                 "and MNE's messages (always in the run's neurocoach.log)."),
 ) -> None:
     """Teach a robot arm a ball game from human brain signals, then let it coach."""
+    if quiet or verbose:  # main() takes them off the command line; typer alone gets here
+        _logs.configure("quiet" if quiet else "verbose")
 
 
 
@@ -106,9 +105,7 @@ def demo(
     else:
         config = seed000.Seed000Config.preset(size, teaching_mode=teaching_mode)
         run_dir = rd.new_run_dir(out, "seed000", resumable=True)
-    columns = (TextColumn("[bold]seed 000 loop"), BarColumn(), MofNCompleteColumn(),
-               TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=False) as progress:
+    with _logs.run_log(run_dir), _logs.progress("[bold]seed 000 loop", console) as progress:
         task = progress.add_task("trials", total=None)
         results = seed000.run(
             run_dir, config, rng_seed, resume=resume is not None,
@@ -166,12 +163,12 @@ def _show_real_types(command) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the command, turning bad input into one line and exit status 2."""
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    verbosity, args = _logs.take_verbosity(list(sys.argv[1:] if argv is None else argv))
+    _logs.configure(verbosity)
     command = typer.main.get_command(app)
     _show_real_types(command)
-    args = list(sys.argv[1:] if argv is None else argv)
     try:
-        result = command.main(args=argv, prog_name="neurocoach", standalone_mode=False)
+        result = command.main(args=args, prog_name="neurocoach", standalone_mode=False)
     except InputError as err:
         print(f"neurocoach: error: {err}", file=sys.stderr)
         return 2

@@ -16,6 +16,7 @@ import typer
 from rich.console import Console
 
 from neurocoach._validate import InputError, check_float, check_option, parse_int
+from neurocoach.cli import _logs
 from neurocoach.cli._options import as_options
 from neurocoach.report.decode_tables import SIMULATED_NOTE, benchmark_tables
 
@@ -71,9 +72,10 @@ def simulate(
 
     check_fits_in_memory(paradigm, n_sub, n_ses, n_tr, n_runs)  # before --out is made
     folder = new_run_dir(out, "dataset")
-    recs = simulate_dataset(paradigm, n_sub, rng_seed, n_sessions=n_ses,
-                            trials_per_session=n_tr, runs_per_session=n_runs, snr=scale)
-    files = write_dataset(recs, folder, format, rng_seed=rng_seed)
+    with _logs.run_log(folder), _logs.status(console, "simulating and writing the recordings"):
+        recs = simulate_dataset(paradigm, n_sub, rng_seed, n_sessions=n_ses,
+                                trials_per_session=n_tr, runs_per_session=n_runs, snr=scale)
+        files = write_dataset(recs, folder, format, rng_seed=rng_seed)
     typer.echo(f"wrote {len(files)} {format} recordings of {n_sub} subjects "
                f"({paradigm}) to {folder}")
 
@@ -101,10 +103,15 @@ def benchmark(
     made = out is None or not Path(out).exists()
     folder = new_run_dir(out, f"decode-{paradigm}")
     try:
-        with as_options(options):
-            result = run_benchmark(config, folder, rng_seed=rng_seed)
+        with as_options(options), _logs.run_log(folder), _logs.progress(
+                "[bold]decode benchmark (steps; no total known)", console) as progress:
+            task = progress.add_task("steps", total=None)
+            result = run_benchmark(config, folder, rng_seed=rng_seed,
+                                   advance=lambda k: progress.advance(task, k))
     except InputError:  # a damaged dataset is found while reading it: leave nothing
-        if made and not any(folder.iterdir()):
+        log = folder / _logs.LOG_FILENAME
+        if made and all(p == log for p in folder.iterdir()):
+            log.unlink(missing_ok=True)
             folder.rmdir()
         raise
     for table in benchmark_tables(result):

@@ -22,6 +22,7 @@ import typer
 from rich.console import Console
 
 from neurocoach._validate import MAX_SEED, check_option, parse_int
+from neurocoach.cli import _logs
 from neurocoach.cli._options import as_options
 from neurocoach.report.seed001_tables import confusion_table, goal_lines, learner_table
 
@@ -97,7 +98,9 @@ def seed001(
         load_trained_decoder(decoder)  # refuses other channels or rates before any write
     directory = rd.new_run_dir(out, s1.KIND)  # refuses a directory that holds anything
     start = time.perf_counter()
-    results = s1.run(directory, config, rng_seed)
+    with _logs.run_log(directory), _logs.status(
+            console, "seed 001: the replay, then the simulated observers (a minute at small)"):
+        results = s1.run(directory, config, rng_seed)
     elapsed = time.perf_counter() - start
     console.print(learner_table(results, "replay"))
     lines = goal_lines(results, "replay")

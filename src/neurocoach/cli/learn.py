@@ -17,15 +17,9 @@ from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-)
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
+from neurocoach.cli import _logs
 from neurocoach.report.learn_tables import eeg_table, summary_table
 
 learn_app = typer.Typer(
@@ -105,9 +99,8 @@ def compare(
                                            max_value=10_000)
     config = lc.CompareConfig.preset(size, **overrides)
     directory = rd.new_run_dir(out, lc.KIND)  # refuses a directory that holds anything
-    columns = (TextColumn("[bold]learner comparison (runs)"), BarColumn(),
-               MofNCompleteColumn(), TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=False) as progress:
+    with _logs.run_log(directory), _logs.progress("[bold]learner comparison (runs)",
+                                                  console) as progress:
         task = progress.add_task("runs", total=None)
         results = lc.run(directory, config, rng_seed,
                          advance=lambda k: progress.advance(task, k),

@@ -19,13 +19,6 @@ from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-)
 
 from neurocoach._validate import (
     MAX_SEED,
@@ -34,6 +27,7 @@ from neurocoach._validate import (
     check_option,
     parse_int,
 )
+from neurocoach.cli import _logs
 from neurocoach.cli._options import as_options
 
 __all__ = ["live_app"]
@@ -121,9 +115,7 @@ def brainflow(
 
 
 def _run(session, total: int) -> dict:
-    columns = (TextColumn("[bold]live {task.description}"), BarColumn(), MofNCompleteColumn(),
-               TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=False) as progress:
+    with _logs.progress("[bold]live {task.description}", console) as progress:
         task = progress.add_task("connecting", total=total)
         session.on_status = lambda s: progress.update(
             task, completed=s["trial"], description=s["phase"])
@@ -200,7 +192,8 @@ def run(
         session.detailed_status = True  # the page's channels and traces in every snapshot
         ui.session = session
     try:
-        result = _run(session, total)
+        with _logs.run_log(run_dir):
+            result = _run(session, total)
     except KeyboardInterrupt:
         console.print(f"stopped at trial {len(session.records)}; every trial so far is in "
                       f"{run_dir / 'run.sqlite'}. Continue with: neurocoach live run "
@@ -232,7 +225,8 @@ def replay(
 
     check_replayable(run_dir)  # before --out is made
     target = rd.new_run_dir(out, "live-replay")
-    result = replay_session(run_dir, target, factor)
+    with _logs.run_log(target):
+        result = replay_session(run_dir, target, factor)
     if result.get("stopped"):
         console.print(f"the replay stopped at trial {result['trials']}: the recording ended "
                       "before the session did")

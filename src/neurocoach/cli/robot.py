@@ -17,15 +17,9 @@ from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-)
 
 from neurocoach._validate import MAX_SEED, check_option, parse_int
+from neurocoach.cli import _logs
 from neurocoach.report.robot_tables import by_state_table
 
 logger = logging.getLogger(__name__)
@@ -61,9 +55,8 @@ def evaluate(
     config = re_.RobotEvaluateConfig.preset(size)
     directory = rd.new_run_dir(out, re_.KIND)  # refuses a directory that holds anything
     start = time.perf_counter()
-    columns = (TextColumn("[bold]robot evaluate (trials)"), BarColumn(),
-               MofNCompleteColumn(), TimeElapsedColumn())
-    with Progress(*columns, console=console, transient=False) as progress:
+    with _logs.run_log(directory), _logs.progress("[bold]robot evaluate (trials)",
+                                                  console) as progress:
         task = progress.add_task("trials", total=None)
         results = re_.run(directory, config, rng_seed,
                           advance=lambda k: progress.advance(task, k),

@@ -19,16 +19,9 @@ from typing import Optional
 
 import typer
 from rich.console import Console
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
+from neurocoach.cli import _logs
 from neurocoach.cli._options import as_options
 from neurocoach.experiments.seed002.config import ALGORITHM_NAMES
 from neurocoach.report.seed002_tables import results_table
@@ -123,9 +116,8 @@ def seed002(
             raise InputError("the chosen --algos, --stages and --conditions leave no run.")
         directory = rd.new_run_dir(out, s2.KIND, resumable=True)
     start = time.perf_counter()
-    columns = (TextColumn("[bold]seed 002[/bold] {task.description}"), BarColumn(),
-               MofNCompleteColumn(), TimeElapsedColumn(), TimeRemainingColumn())
-    with Progress(*columns, console=console, transient=False) as progress:
+    with _logs.run_log(directory), _logs.progress("[bold]seed 002[/bold] {task.description}",
+                                                  console) as progress:
         task = progress.add_task("steps", total=None)
         results = s2.run(directory, config, rng_seed, resume=resume is not None,
                          on_total=lambda n: progress.update(task, total=n),

@@ -130,6 +130,14 @@ def test_decode_benchmark_seed000_on_a_written_dataset(tmp_path, monkeypatch):
     assert len(nested) == 4  # erd/errp x wavelet/AAR
     assert len(result["tables"]["permutation_errp_ours"]["permutation_scores"]) == 2
     assert result["seed_reported"]["table_ii"]["svm"]["errp"]["aar"] == pytest.approx(0.9678)
+    # the seed's Table II value drawn beside each of its pairs (seed000_classifiers.png)
+    from neurocoach.report.decode_tables import seed_accuracy
+
+    (seed_svm,) = [r for r in rows if r["classifier"] == "svm_rbf (seed's)"
+                   and r["feature"] == "wc" and r["cv"] == "stratified"]
+    assert seed_accuracy("seed000", result["seed_reported"], seed_svm) == pytest.approx(0.9615)
+    ours = [r for r in rows if r["classifier"] == "xdawn_ts_lr"]
+    assert ours and seed_accuracy("seed000", result["seed_reported"], ours[0]) is None
     for name in ("table_ii_classifiers.csv", "table_iii_svm_grid.csv",
                  "seed000_classifiers.png"):
         assert (out / name).stat().st_size > 0

@@ -13,6 +13,7 @@ import mne  # noqa: E402
 import numpy as np  # noqa: E402
 
 from neurocoach.eeg.montages import with_template_positions  # noqa: E402
+from neurocoach.report.decode_tables import seed_accuracy  # noqa: E402
 from neurocoach.report.erp_figures import erp_contrast  # noqa: E402
 
 logger = logging.getLogger(__name__)
@@ -20,21 +21,34 @@ logger = logging.getLogger(__name__)
 __all__ = ["accuracy_vs_snr", "errp_grand_average", "seed000_classifiers", "seed001_erps"]
 
 
-def seed000_classifiers(out: Path, rows: list[dict]) -> None:
-    """``seed000_classifiers.png``: every 5-fold accuracy with its 95 % interval."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+def seed000_classifiers(out: Path, rows: list[dict], reported: dict | None = None) -> None:
+    """``seed000_classifiers.png``: every 5-fold accuracy with its 95 % interval.
+
+    ``reported`` (seed 000's Table II, as ``benchmark.json``'s ``seed_reported``) adds the
+    seed's accuracy for each of its pairs as a black mark on the same row.
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.5))
     for ax, detector in zip(axes, ("erd", "errp"), strict=True):
         sel = [r for r in rows if r["detector"] == detector and r["cv"] == "stratified"
                and r["accuracy"] is not None]
-        names = [f"{r['classifier']}\n{r['feature']}"[:28] for r in sel]
+        names = [f"{r['classifier']}\n{r['feature']}" for r in sel]
         acc = [r["accuracy"] for r in sel]
         err = np.array([[a - r["ci95"][0], r["ci95"][1] - a] for a, r in zip(acc, sel,
                                                                               strict=True)]).T
-        ax.barh(range(len(sel)), acc, xerr=err, color="tab:blue")
-        ax.set_yticks(range(len(sel)), names, fontsize=6)
+        ax.barh(range(len(sel)), acc, xerr=err, color="tab:blue", label="ours (95 % CI)")
+        if reported is not None:
+            seed = [seed_accuracy("seed000", reported, r) for r in sel]
+            shown = [(i, v) for i, v in enumerate(seed) if v is not None]
+            if shown:
+                ax.plot([v for _, v in shown], [i for i, _ in shown], "k|", ms=12, mew=2,
+                        label="seed 000 Table II")
+        ax.set_yticks(range(len(sel)), names, fontsize=7)
+        ax.invert_yaxis()
         ax.axvline(0.5, color="k", lw=0.8, ls="--")
-        ax.set_title(f"{detector}: 5-fold accuracy (95 % CI)")
+        ax.set_title(f"{detector}: 5-fold accuracy", fontsize=10)
+        ax.set_xlabel("accuracy (chance 0.5: dashed)")
         ax.set_xlim(0, 1)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2)
     fig.tight_layout()
     fig.savefig(out / "seed000_classifiers.png", dpi=120)
     plt.close(fig)

@@ -9,31 +9,35 @@ from __future__ import annotations
 import numpy as np
 from rich.table import Table
 
-__all__ = ["benchmark_tables", "seed_value", "SIMULATED_NOTE"]
+__all__ = ["benchmark_tables", "seed_accuracy", "seed_value", "SIMULATED_NOTE"]
 
 #: Printed under the tables of a run on simulated data.
 SIMULATED_NOTE = ("Simulated accuracies say nothing about real data until real data is run "
                   "(--data DIR).")
 
 
-def seed_value(result: dict, row: dict) -> str:
-    """The seed's published accuracy beside a row, where the seed printed one ("" else).
+def seed_accuracy(paradigm: str, reported: dict, row: dict) -> float | None:
+    """The seed's published accuracy for a benchmark row, where the seed printed one.
 
     Seed 000: Table II's cell for the row's classifier, detector and feature. Seed 001:
     the mean diagonal of the participant's Table I-II confusion, beside its five-class
-    AdaBoost row.
+    AdaBoost row. None elsewhere.
     """
-    rep = result["seed_reported"]
-    if result["paradigm"] == "seed000" and row.get("source") == "seed000 Table II pair":
+    if paradigm == "seed000" and row.get("source") == "seed000 Table II pair":
         key = row["classifier"].split(" ")[0]
         key = "svm" if key.startswith("svm") else key
-        v = rep["table_ii"].get(key, {}).get(row["detector"], {}).get(row["feature"])
-        return f"{100 * v:.2f}%" if v is not None else ""
-    if result["paradigm"] == "seed001" and row.get("source") == "seed001 pair" \
+        return reported["table_ii"].get(key, {}).get(row["detector"], {}).get(row["feature"])
+    if paradigm == "seed001" and row.get("source") == "seed001 pair" \
             and row["detector"] == "errp5":
-        m = rep["confusion"].get(row.get("participant", "")[:2])
-        return f"{100 * np.mean(np.diag(m)):.1f}%" if m else ""
-    return ""
+        m = reported["confusion"].get(row.get("participant", "")[:2])
+        return float(np.mean(np.diag(m))) if m else None
+    return None
+
+
+def seed_value(result: dict, row: dict) -> str:
+    """:func:`seed_accuracy` printed in percent ("" where the seed printed none)."""
+    v = seed_accuracy(result["paradigm"], result["seed_reported"], row)
+    return "" if v is None else f"{100 * v:.2f}%"
 
 
 def benchmark_tables(result: dict) -> list[Table]:

@@ -12,26 +12,38 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from neurocoach.learn.automaton import LearningAutomaton  # noqa: E402
+from neurocoach.world.ring_throw import state_description  # noqa: E402
 
 DISTANCES = ("4", "5", "6", "7")
 
 
 def _robot_by_state(results: dict[str, Any], path: Path) -> None:
+    """Success per state: ours, the experts', and seed 000's Table V robot column.
+
+    The x axis names every state: its distance, tilt bin and pan bin (degrees); the
+    legend sits above the bars.
+    """
     rows = results["robot"]["by_state"]
     reported = results["seed_reported"]["robot"]["by_state"]
     x = np.arange(len(rows))
-    fig, ax = plt.subplots(figsize=(11, 4))
+    fig, ax = plt.subplots(figsize=(13, 4.8))
     ax.bar(x - 0.2, [r["success_rate"] or 0 for r in rows], 0.4, label="robot (ours)")
     ax.bar(x + 0.2, [r["expert_success_rate"] or 0 for r in rows], 0.4,
            label="experts while teaching (ours)")
-    ax.plot(x, [r["robot_success"] for r in reported], "k_", markersize=9,
+    ax.plot(x, [r["robot_success"] for r in reported], "k_", markersize=9, mew=2,
             label="robot, seed 000 Table V (reported)")
-    ax.set_xticks(x[::3], [f"{r['distance_ft']}ft\nt{r['tilt_deg'][0]:.0f}"
-                           for r in rows[::3]], fontsize=7)
-    ax.set_ylim(0, 1)
+    labels = [f"{r['distance_ft']}ft t{r['tilt_deg'][0]:.0f}-{r['tilt_deg'][1]:.0f}\n"
+              f"p{r['pan_deg'][0]:.0f}..{r['pan_deg'][1]:.0f}" for r in rows]
+    ax.set_xticks(x, labels, fontsize=6, rotation=90)
+    for boundary in range(9, len(rows), 9):  # one block of nine bins per distance
+        ax.axvline(boundary - 0.5, color="0.6", lw=0.8)
+    ax.set_xlim(-0.7, len(rows) - 0.3)
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel("state: box distance (ft), tilt bin t and pan bin p (deg)")
     ax.set_ylabel("share of throws through the ring")
-    ax.set_title("Success per state (36 states: distance, tilt bin, pan bin)")
-    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title("Success per state (36 states: distance, tilt bin, pan bin)", fontsize=10)
+    ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.06), ncol=3,
+              frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -96,22 +108,29 @@ def _coaching(results: dict[str, Any], path: Path) -> None:
 
 
 def _sapm(sapm: LearningAutomaton, experts: list[LearningAutomaton], path: Path) -> None:
+    """The averaged SAPM's top actions in three states, and each expert's peak probability."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     n_top = 20
     for state in (0, 13, 35):
+        d = state_description(state)
         row = np.sort(sapm.row(state))[::-1][:n_top]
-        axes[0].plot(np.arange(1, n_top + 1), row, marker=".", label=f"state {state}")
-    axes[0].axhline(1.0 / sapm.n_actions, color="grey", lw=0.8, ls=":", label="1/m")
+        axes[0].plot(np.arange(1, n_top + 1), row, marker=".",
+                     label=f"state {state}: {d['distance_ft']} ft, tilt "
+                           f"{d['tilt_deg'][0]:.0f}-{d['tilt_deg'][1]:.0f}, pan "
+                           f"{d['pan_deg'][0]:.0f}..{d['pan_deg'][1]:.0f} deg")
+    axes[0].axhline(1.0 / sapm.n_actions, color="grey", lw=0.8, ls=":",
+                    label=f"uniform over the {sapm.n_actions:,} actions (1/m)")
     axes[0].set_yscale("log")
-    axes[0].set_xlabel("rank of action")
+    axes[0].set_xlabel("rank of the action in its state's row (1: most probable)")
     axes[0].set_ylabel("averaged SAPM probability")
-    axes[0].set_title("Top actions of the averaged SAPM")
-    axes[0].legend(fontsize=8)
+    axes[0].set_title("Top actions of the averaged SAPM", fontsize=10)
+    axes[0].legend(fontsize=7)
     best = [max(e.probability(s, e.best(s)) for s in range(e.n_states)) for e in experts]
-    axes[1].bar(np.arange(len(experts)), best)
+    axes[1].bar(np.arange(1, len(experts) + 1), best)
+    axes[1].set_xticks(np.arange(1, len(experts) + 1))
     axes[1].set_xlabel("expert")
     axes[1].set_ylabel("largest probability in any state")
-    axes[1].set_title("Each expert's SAPM")
+    axes[1].set_title("Each expert's SAPM: its most confident cell", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

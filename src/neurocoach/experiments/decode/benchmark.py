@@ -217,7 +217,7 @@ def _run_seed000(recordings, size: str, rng: np.random.Generator, out: Path,
     write_csv(out / "table_iii_svm_grid.csv", grid,
                ["detector", "feature", "kernel", "C", "sigma", "degree", "accuracy",
                 "balanced_accuracy"])
-    decode_figures.seed000_classifiers(out, rows)
+    decode_figures.seed000_classifiers(out, rows, SEED000_DECODING)
     return {
         "n_trials": int(trials.shape[0]), "n_subjects": int(np.unique(subj).size),
         "n_sessions": int(np.unique(sess).size),

@@ -1,6 +1,7 @@
 """The command line: bad input is one line on stderr and exit 2; nothing is touched."""
 
 import hashlib
+import os
 import subprocess
 import sys
 
@@ -155,3 +156,36 @@ def test_a_bad_value_is_told_before_the_heavy_imports(args):
     done = subprocess.run([sys.executable, "-c", code, *args], capture_output=True,
                           text=True, timeout=120)
     assert done.stdout.strip() == "2 []", (done.stdout, done.stderr[-1000:])
+
+
+HELP_CHILD = """
+import contextlib, io, json, sys
+from neurocoach.cli import main
+out = {}
+for command in json.loads(sys.argv[1]):
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        main([*command, "--help"])
+    out[" ".join(command)] = buffer.getvalue()
+print(json.dumps(out))
+"""
+COMMANDS = [["demo"], ["live", "virtual-lab"], ["live", "run"], ["live", "replay"],
+            ["live", "brainflow"], ["data", "simulate"], ["decode", "benchmark"],
+            ["learn", "compare"], ["robot", "evaluate"], ["experiment", "seed001"],
+            ["experiment", "seed002"], ["experiment", "export-policy"]]
+
+
+def test_every_help_text_reads_whole_at_80_columns():
+    """Issue 25 item 4: help texts list their choices in full (the --algos list was cut)."""
+    import json
+
+    done = subprocess.run([sys.executable, "-c", HELP_CHILD, json.dumps(COMMANDS)],
+                          capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "COLUMNS": "80", "TERM": "dumb"})
+    helps = json.loads(done.stdout.splitlines()[-1])
+    assert set(helps) == {" ".join(c) for c in COMMANDS}
+    for command, text in helps.items():
+        assert "Usage" in text, command
+        assert "…" not in text, (command, [line for line in text.splitlines() if "…" in line])
+        assert max(len(line) for line in text.splitlines()) <= 80, command
+    assert "shot, sac_her, tqc_her" in " ".join(helps["experiment seed002"].split())

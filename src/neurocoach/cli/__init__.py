@@ -146,7 +146,7 @@ def _interrupted(args: list[str]) -> str:
 _REAL_TYPES = {"int": ("seed", "trials", "runs", "ui_port", "subjects", "steps", "sessions",
                         "n_seeds", "deep_runs", "target"),
                "float": ("speed", "snr"),
-               "comma-separated list": ("algos", "stages", "learners", "eeg_accuracies",
+               "list": ("algos", "stages", "learners", "eeg_accuracies",
                                         "conditions", "channels")}
 
 

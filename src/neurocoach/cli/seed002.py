@@ -60,16 +60,15 @@ def _parse_accuracy(text: str) -> float:
 
 
 def seed002(
-    size: str = typer.Option("small", help="small (minutes on 2 cores, documented in "
-                             "neurocoach.experiments.seed002.study) or paper (250k steps "
-                             "per run)."),
+    size: str = typer.Option("small", help="small (minutes on 2 cores; see docs/"
+                             "precision_ball.md) or paper (250k steps per run)."),
     seed: str = typer.Option("0", help="Random seed of the study (a non-negative integer)."),
     out: Optional[Path] = typer.Option(
         None, help="New run directory (default: runs/seed002-<time>); never overwritten."),
     resume: Optional[Path] = typer.Option(
         None, help="Continue the stopped study in this directory (its settings are kept)."),
     algos: Optional[str] = typer.Option(
-        None, help=f"Comma-separated subset of {','.join(ALGORITHM_NAMES)}."),
+        None, help=f"Comma-separated subset of: {', '.join(ALGORITHM_NAMES)}."),
     stages: Optional[str] = typer.Option(None, help="Comma-separated stages, e.g. 3 or 1,2."),
     conditions: Optional[str] = typer.Option(
         None, help="Comma-separated ball:friction (e.g. bocce:0.1,boccia:0.4): train every "

@@ -56,7 +56,8 @@ scipy's bounded trust-region least squares (``scipy.optimize.least_squares``,
 scrambled Sobol set of starts over the joint space (``scipy.stats.qmc``; seeded, so every
 call is deterministic), on the position error and the rotation matrix's error (scaled by
 0.1 m, so 1 mrad weighs 0.1 mm), with their exact Jacobian. The JACO2's wrist has no
-spherical centre, so no closed-form solution exists to call on. Measured
+spherical centre, so the textbook closed form (the wrist centre first, then the wrist's
+three angles) does not apply, and we know of no maintained solver for it. Measured
 (``benchmarks/bench_jaco.py``): of 2,000 poses drawn by forward kinematics of postures
 inside the limits, every one is solved to within 0.1 mm and 1 mrad; the damped first
 stage alone solved 88.5 % of 200. ikpy (4.2.1 on PyPI) was not used: it would need this

@@ -148,3 +148,61 @@ def test_command_refuses_a_directory_that_holds_files(tmp_path):
     assert isinstance(result.exception, InputError)
     assert "already holds files" in str(result.exception)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["old.json"]
+
+
+KILLED_CHILD = """
+import sys
+from neurocoach.experiments.seed000 import robot_evaluate as re_
+values = dict(n_experts=1, throws_per_session=3, n_calibration_trials=40,
+              states=(0, 20, 35), throws_per_state=4, n_fk_configs=50, n_trainees=1,
+              coaching_throws_per_session=2)
+re_.run(sys.argv[1], re_.RobotEvaluateConfig.preset("small", **values), rng_seed=7)
+"""
+
+
+def _comparable(results):
+    """robot.json without what a clock measures (throughput) or the environment sets."""
+    return {k: v for k, v in results.items() if k not in ("throughput", "versions")}
+
+
+@pytest.mark.parametrize("kill_after_trials", [110, 140])  # robot test, coaching
+def test_an_evaluation_killed_by_sigkill_resumes_to_the_uninterrupted_results(
+        tiny_run, tmp_path, kill_after_trials):
+    """Issue 25 item 3: robot evaluate --resume, with demo's guarantee (but the timings)."""
+    import signal
+    import sqlite3
+    import subprocess
+    import sys
+    import time
+
+    uninterrupted = json.loads((tiny_run[0] / re_.RESULTS_FILENAME).read_text())
+    run_dir = tmp_path / "killed"
+    run_dir.mkdir()
+    child = subprocess.Popen([sys.executable, "-c", KILLED_CHILD, str(run_dir)])
+    store = run_dir / "run.sqlite"
+
+    def trials():
+        try:
+            db = sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=0.1)
+            try:
+                return db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+            finally:
+                db.close()
+        except sqlite3.Error:
+            return -1
+
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and child.poll() is None:
+        if store.exists() and trials() >= kill_after_trials:
+            break
+        time.sleep(0.01)
+    assert child.poll() is None, "the evaluation ended before it could be killed"
+    child.send_signal(signal.SIGKILL)
+    child.wait()
+    assert not (run_dir / re_.RESULTS_FILENAME).exists()
+    result = CliRunner().invoke(robot_app, ["evaluate", "--resume", str(run_dir)])
+    assert result.exit_code == 0, result.output
+    resumed = json.loads((run_dir / re_.RESULTS_FILENAME).read_text())
+    assert _comparable(resumed) == _comparable(uninterrupted)
+    again = CliRunner().invoke(robot_app, ["evaluate", "--resume", str(run_dir)])
+    assert isinstance(again.exception, InputError) and "complete" in str(again.exception)

@@ -121,7 +121,7 @@ _add_subcommands()
 
 
 #: Commands that continue a stopped run with ``--resume DIR``.
-_RESUMABLE = (("demo",), ("experiment", "seed002"), ("live", "run"))
+_RESUMABLE = (("demo",), ("experiment", "seed002"), ("live", "run"), ("robot", "evaluate"))
 
 
 def _interrupted(args: list[str]) -> str:
@@ -146,8 +146,8 @@ def _interrupted(args: list[str]) -> str:
 _REAL_TYPES = {"int": ("seed", "trials", "runs", "ui_port", "subjects", "steps", "sessions",
                         "n_seeds", "deep_runs", "target"),
                "float": ("speed", "snr"),
-               "list": ("algos", "stages", "learners", "eeg_accuracies",
-                                        "conditions", "channels")}
+               "list": ("algos", "stages", "learners", "eeg_accuracies", "conditions",
+                        "channels")}
 
 
 def _show_real_types(command) -> None:

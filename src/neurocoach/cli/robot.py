@@ -1,6 +1,7 @@
 """The ``neurocoach robot`` commands (to be wired into :mod:`neurocoach.cli` as ``robot``).
 
-``neurocoach robot evaluate [--size small|paper] [--seed N] --out DIR`` teaches the SAPM
+``neurocoach robot evaluate [--size small|paper] [--seed N] --out DIR [--resume DIR]``
+teaches the SAPM
 as the closed loop does, throws its plan on the Jaco arm in MuJoCo in every state
 (:mod:`neurocoach.experiments.seed000.robot_evaluate`) and writes ``robot.json`` into a new
 directory; a directory that holds anything is refused. Bad input raises
@@ -45,20 +46,29 @@ def evaluate(
     seed: str = typer.Option("0", help="Random seed of the run (a non-negative integer)."),
     out: Optional[Path] = typer.Option(
         None, help="New run directory (default: runs/robot-<time>); never overwritten."),
+    resume: Optional[Path] = typer.Option(
+        None, help="Continue the stopped evaluation in this directory (its size and seed "
+                   "are kept)."),
 ) -> None:
     """Teach the SAPM, throw its plan on the MuJoCo Jaco in every state, write robot.json."""
+    from neurocoach._validate import InputError
     from neurocoach.experiments.seed000 import robot_evaluate as re_
     from neurocoach.store import run_dir as rd
 
-    check_option("--size", size, re_.SIZES)
-    rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
-    config = re_.RobotEvaluateConfig.preset(size)
-    directory = rd.new_run_dir(out, re_.KIND)  # refuses a directory that holds anything
+    if resume is not None:
+        if out is not None:
+            raise InputError("give either --out (a new run) or --resume (a stopped run), not both.")
+        directory, config, rng_seed = resume, None, 0
+    else:
+        check_option("--size", size, re_.SIZES)
+        rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
+        config = re_.RobotEvaluateConfig.preset(size)
+        directory = rd.new_run_dir(out, re_.KIND)  # refuses a directory that holds anything
     start = time.perf_counter()
     with _logs.run_log(directory), _logs.progress("[bold]robot evaluate (trials)",
                                                   console) as progress:
         task = progress.add_task("trials", total=None)
-        results = re_.run(directory, config, rng_seed,
+        results = re_.run(directory, config, rng_seed, resume=resume is not None,
                           advance=lambda k: progress.advance(task, k),
                           on_total=lambda n: progress.update(task, total=n))
     elapsed = time.perf_counter() - start

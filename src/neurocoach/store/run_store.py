@@ -480,3 +480,29 @@ def open_existing(run_dir: Path) -> RunStore:
     path = check_existing(run_dir)
     check_resumable(run_dir)
     return _open_locked(path)
+
+
+def resume_run(run_dir: Path, kind: str, config_class: type, results_filename: str
+               ) -> tuple[RunStore, Any, int, int]:
+    """Open a stopped run of ``kind`` for ``--resume``: its store, config, seed and run id.
+
+    Refused, in one line and with nothing changed: a run whose results file exists (it is
+    complete), a store of another kind, and a stored config this version cannot rebuild
+    (:func:`neurocoach._validate.stored_config`).
+    """
+    from neurocoach._validate import stored_config
+
+    run_dir = Path(run_dir)
+    if (run_dir / results_filename).exists():
+        raise InputError(f"--resume {run_dir}: the run is complete ({results_filename} "
+                         "exists); nothing to resume.")
+    store = open_existing(run_dir)
+    try:
+        stored = store.run()
+        if stored["kind"] != kind:
+            raise InputError(f"--resume {run_dir}: a {stored['kind']!r} run, not {kind!r}.")
+        config = stored_config(config_class, stored["config"], f"--resume {run_dir}")
+    except InputError:
+        store.close()
+        raise
+    return store, config, int(stored["rng_seed"]), int(stored["run_id"])

@@ -214,6 +214,7 @@ def run(
     *,
     advance: Callable[[int], None] | None = None,
     on_total: Callable[[int], None] | None = None,
+    resume: bool = False,
 ) -> dict[str, Any]:
     """Teach the SAPM, throw its plan on the MuJoCo Jaco, write and return ``robot.json``.
 
@@ -221,27 +222,39 @@ def run(
     ----------
     run_dir : Path
         A new or empty directory (:func:`~neurocoach.store.run_dir.new_run_dir`
-        is applied: one that holds anything is refused).
+        is applied: one that holds anything is refused), or with ``resume=True`` the
+        directory of a stopped evaluation.
     config : RobotEvaluateConfig, optional
-        Default: the small preset.
+        Default: the small preset. Ignored when resuming (the stored one is used).
     rng_seed : int
         The run's seed; the teaching phases and the test boxes use the closed loop's
-        streams of this seed.
+        streams of this seed. Ignored when resuming.
     advance, on_total : callable, optional
         Progress hooks counted in trials (teaching trials plus robot throws).
+    resume : bool
+        Continue the stopped evaluation in ``run_dir``: every committed trial is kept,
+        and the states already thrown are thrown again in MuJoCo (their streams are keyed
+        by state, so they give the same throws) to rebuild their rows without being
+        stored twice; ``robot.json`` equals an uninterrupted run's but for the timings
+        in ``throughput``.
     """
-    config = config or RobotEvaluateConfig.preset("small")
-    rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
     advance = advance or (lambda k: None)
+    if resume:
+        store, config, rng_seed, run_id = run_store.resume_run(
+            Path(run_dir), KIND, RobotEvaluateConfig, RESULTS_FILENAME)
+        run_dir = Path(run_dir)
+    else:
+        config = config or RobotEvaluateConfig.preset("small")
+        rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
+        run_dir = rd.new_run_dir(Path(run_dir), KIND)
+        store = run_store.create(run_dir, (KIND, config.to_dict(), rng_seed))
+        run_id = int(store.run()["run_id"])
     teach_cfg = config.teaching_config()
-    run_dir = rd.new_run_dir(Path(run_dir), KIND)
     if on_total:
         on_total(N_STATES * teach_cfg.n_experts * teach_cfg.throws_per_session
                  + len(config.states) * config.throws_per_state
                  + 2 * N_STATES * teach_cfg.n_trainees * teach_cfg.coaching_throws_per_session)
-    store = run_store.create(run_dir, (KIND, config.to_dict(), rng_seed))
     with store:
-        run_id = int(store.run()["run_id"])
         logger.info("robot evaluate %s: teaching the SAPM (closed loop)", run_dir)
         panel = s0.make_panel(teach_cfg, rng_seed)
         calibration = s0.calibrate(teach_cfg, panel, rng_seed)
@@ -275,6 +288,7 @@ def run(
             }
             session_id, _ = store.session(run_id, "test", "jaco", state,
                                           {"action": int(plan[state]), **row["box"]})
+            n_stored = len(store.trials(session_id))  # a resumed run keeps what it has
             success = np.zeros(n, dtype=bool)
             miss = np.full(n, np.inf)
             thrown = False
@@ -312,7 +326,7 @@ def run(
                         "planned_qdot_radps": jt.qdot.round(4).tolist(),
                         "max_joint_speed_radps": speed,
                     })
-            for t in range(n):
+            for t in range(n_stored, n):
                 store.add_trial(Trial(session_id, t, state, int(plan[state]), bool(success[t]),
                                       float(miss[t]) if np.isfinite(miss[t]) else None,
                                       None, None, None, None, {"thrown": thrown}))

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from neurocoach._random import keyed_generator
-from neurocoach._validate import InputError, check_float, check_int, check_option, stored_config
+from neurocoach._validate import InputError, check_float, check_int, check_option
 from neurocoach.bci.feedback import Feedback, FeedbackDecoder
 from neurocoach.bci.source import SimulatedSession, TrialRecording, simulated_recordings
 from neurocoach.eeg import detectors as det
@@ -540,23 +540,8 @@ def run(
     run_dir = Path(run_dir)
     advance = advance or (lambda k: None)
     if resume:
-        if (run_dir / rd.RESULTS_FILENAME).exists():
-            raise InputError(
-                f"--resume {run_dir}: the run is complete ({rd.RESULTS_FILENAME} exists); "
-                "nothing to resume."
-            )
-        store = run_store.open_existing(run_dir)
-        stored = store.run()
-        if stored["kind"] != KIND:
-            store.close()
-            raise InputError(f"--resume {run_dir}: a {stored['kind']!r} run, not {KIND!r}.")
-        try:
-            config = stored_config(Seed000Config, stored["config"], f"--resume {run_dir}")
-        except InputError:
-            store.close()
-            raise
-        rng_seed = int(stored["rng_seed"])
-        run_id = int(stored["run_id"])
+        store, config, rng_seed, run_id = run_store.resume_run(
+            run_dir, KIND, Seed000Config, rd.RESULTS_FILENAME)
     else:
         config = config or Seed000Config.preset("small")
         rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)

@@ -165,7 +165,7 @@ def _comparable(results):
     return {k: v for k, v in results.items() if k not in ("throughput", "versions")}
 
 
-@pytest.mark.parametrize("kill_after_trials", [110, 140])  # robot test, coaching
+@pytest.mark.parametrize("kill_after_trials", [110])  # in the robot test (demo tests the rest)
 def test_an_evaluation_killed_by_sigkill_resumes_to_the_uninterrupted_results(
         tiny_run, tmp_path, kill_after_trials):
     """Issue 25 item 3: robot evaluate --resume, with demo's guarantee (but the timings)."""

@@ -59,7 +59,7 @@ def _root(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Print only errors and the final "
                                "summary (may also follow the command)."),
     verbose: bool = typer.Option(False, "--verbose", "-v", help="Also print library warnings "
-                                 "and MNE's messages (always in the run's neurocoach.log)."),
+                                 "and MNE's messages (always in the run directory's run.log)."),
 ) -> None:
     """Teach a robot arm a ball game from human brain signals, then let it coach."""
     if quiet or verbose:  # main() takes them off the command line; typer alone gets here

@@ -4,11 +4,11 @@ Three verbosities, chosen by ``--quiet`` / ``--verbose`` anywhere on the command
 
 * normal (default): the terminal shows progress bars, neurocoach's own warnings and the
   final tables; library warnings (scikit-learn's ``ConvergenceWarning``...) and MNE's
-  chatter ("Reading 0 ... 34499") go to the run directory's ``neurocoach.log`` only;
+  chatter ("Reading 0 ... 34499") go to the run directory's ``run.log`` only;
 * ``--verbose``: all of that on the terminal too, from INFO up;
 * ``--quiet``: errors and the final summary only; no progress bars.
 
-``neurocoach.log`` holds every record from INFO up, whatever the verbosity. Python's
+``run.log`` holds every record from INFO up, whatever the verbosity. Python's
 ``logging`` does the work (``captureWarnings`` turns warnings into records); MNE's logger
 prints to stdout by itself, so it is made to hand its records to ours once MNE is loaded.
 """
@@ -30,7 +30,7 @@ __all__ = ["LOG_FILENAME", "VERBOSITIES", "configure", "progress", "progress_dis
            "run_log", "status", "take_verbosity"]
 
 #: The log file each run directory gets.
-LOG_FILENAME = "neurocoach.log"
+LOG_FILENAME = "run.log"
 #: The three verbosities.
 VERBOSITIES = ("quiet", "normal", "verbose")
 _FLAGS = {"--quiet": "quiet", "-q": "quiet", "--verbose": "verbose", "-v": "verbose"}
@@ -125,7 +125,7 @@ def _adopt_mne() -> None:
 
 @contextlib.contextmanager
 def run_log(run_dir: str | Path) -> Iterator[Path]:
-    """Write every record from INFO up to ``run_dir/neurocoach.log`` while the block runs."""
+    """Write every record from INFO up to ``run_dir/run.log`` while the block runs."""
     path = Path(run_dir) / LOG_FILENAME
     handler = logging.FileHandler(path, encoding="utf-8", delay=True)  # no record, no file
     handler.setLevel(logging.INFO)

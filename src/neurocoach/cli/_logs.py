@@ -69,7 +69,9 @@ def configure(verbosity: str = "normal") -> None:
     """Set up the terminal handler and capture warnings; safe to call again."""
     _state["verbosity"] = verbosity if verbosity in VERBOSITIES else "normal"
     root = logging.getLogger()
-    root.setLevel(logging.INFO)
+    # INFO records are made only where someone reads them: --verbose, or a run's log file
+    # (run_log lowers the level while it runs)
+    root.setLevel(logging.INFO if _state["verbosity"] == "verbose" else logging.WARNING)
     for handler in list(root.handlers):
         if getattr(handler, "_neurocoach_terminal", False):
             root.removeHandler(handler)
@@ -114,30 +116,49 @@ def status(console, text: str):
     return contextlib.nullcontext() if progress_disabled() else console.status(text)
 
 
-def _adopt_mne() -> None:
-    """Make MNE's logger (which prints to stdout itself) pass its records to ours."""
+def _adopt_mne() -> tuple[list[logging.Handler], bool, int]:
+    """Make MNE's logger (which prints to stdout itself) pass its records to ours.
+
+    Returns what it had (handlers, propagate, level), for :func:`_release_mne`.
+    """
     mne_logger = logging.getLogger("mne")
-    for handler in list(mne_logger.handlers):
+    had = (list(mne_logger.handlers), mne_logger.propagate, mne_logger.level)
+    for handler in had[0]:
         mne_logger.removeHandler(handler)
     mne_logger.propagate = True
     mne_logger.setLevel(logging.INFO)  # its chatter reaches the log file, not the terminal
+    return had
+
+
+def _release_mne(had: tuple[list[logging.Handler], bool, int]) -> None:
+    mne_logger = logging.getLogger("mne")
+    handlers, mne_logger.propagate, level = had
+    mne_logger.setLevel(level)
+    for handler in handlers:
+        mne_logger.addHandler(handler)
 
 
 @contextlib.contextmanager
 def run_log(run_dir: str | Path) -> Iterator[Path]:
     """Write every record from INFO up to ``run_dir/run.log`` while the block runs."""
     path = Path(run_dir) / LOG_FILENAME
+    if not Path(run_dir).is_dir():  # a --resume of no directory: it is refused, not logged
+        yield path
+        return
     handler = logging.FileHandler(path, encoding="utf-8", delay=True)  # no record, no file
     handler.setLevel(logging.INFO)
     handler.setFormatter(logging.Formatter(_FORMAT))
     root = logging.getLogger()
-    if root.level > logging.INFO or root.level == logging.NOTSET:
+    level = root.level
+    if level > logging.INFO or level == logging.NOTSET:
         root.setLevel(logging.INFO)
-    if "mne" in sys.modules:
-        _adopt_mne()
+    mne_had = _adopt_mne() if "mne" in sys.modules else None
     root.addHandler(handler)
     try:
         yield path
     finally:
         root.removeHandler(handler)
         handler.close()
+        root.setLevel(level)
+        if mne_had is not None:
+            _release_mne(mne_had)

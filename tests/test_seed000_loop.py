@@ -170,7 +170,9 @@ def test_the_results_do_not_move_with_the_thread_count(tiny_run, tmp_path):
 
 
 def test_exploration_mode_lets_the_automaton_choose_and_is_reproducible(tmp_path):
-    config = seed000.Seed000Config.preset("small", **{**TINY, "n_experts": 1},
+    # two throws per session: each drawn cell is enacted by a search, the slow part
+    config = seed000.Seed000Config.preset("small", **{**TINY, "n_experts": 1,
+                                                     "throws_per_session": 2},
                                           teaching_mode="automaton")
     first = seed000.run(tmp_path / "a", config, rng_seed=3)
     again = seed000.run(tmp_path / "b", config, rng_seed=3)

@@ -23,6 +23,18 @@ from neurocoach.experiments.decode.benchmark import BenchmarkConfig, run_benchma
 CHANNELS = ["Fp1", "Fp2", "F7", "F8", "Fz", "FCz", "C3", "Cz", "C4", "CPz", "Pz", "Oz"]
 
 
+@pytest.fixture(autouse=True)
+def _quick_ica(monkeypatch):
+    """The ICA in the folds fitted on every 4th sample, 200 iterations (the layouts are
+    what these tests check; the ICA's own tests are test_eeg_filters_artifacts.py's)."""
+    import functools
+
+    import neurocoach.experiments.decode.errp as errp
+
+    monkeypatch.setattr(errp, "OcularICA", functools.partial(errp.OcularICA, decim=4,
+                                                             max_iter=200))
+
+
 @pytest.fixture(scope="module")
 def observer():
     """One simulated observer, 2 runs of 50 movements (about 20 correct, 80 errors)."""
@@ -76,7 +88,7 @@ def test_bnci_layout_through_the_errp_benchmark(tmp_path, observer):
     assert (out / "errp_classifiers.csv").exists() and (out / "errp_grand_average.png").exists()
 
 
-def test_kaggle_layout_resampled_and_with_eog(tmp_path, observer):
+def test_kaggle_layout_resampled_and_with_eog(tmp_path, observer, monkeypatch):
     raw = observer.copy().resample(200.0, verbose="error")  # the challenge's rate
     data = tmp_path / "kaggle"
     data.mkdir()
@@ -96,6 +108,9 @@ def test_kaggle_layout_resampled_and_with_eog(tmp_path, observer):
     (data / "TrainLabels.csv").write_text("IdFeedBack,Prediction\n" + "\n".join(ids) + "\n")
     out = tmp_path / "out"
     out.mkdir()
+    import neurocoach.experiments.decode.errp as errp
+
+    monkeypatch.setattr(errp, "N_PERMUTATIONS", {"small": 2, "paper": 2})  # not checked here
     result = run_benchmark(BenchmarkConfig("errp", data=str(data)), out, rng_seed=0)
     assert result["ica_proxies"] == ["EOG"]  # a real EOG channel beats frontal proxies
     assert "EOG" in result["channels"]

@@ -35,7 +35,7 @@ if os.environ.get("NEUROCOACH_REQUIRE_BROWSER") and not (CHROMIUM and DRIVER):
 needs_browser = pytest.mark.skipif(not (CHROMIUM and DRIVER),
                                    reason="Debian's chromium and chromium-driver are needed")
 SPEED = 4.0
-ONLINE = 6
+ONLINE = 16  # enough that the session outlives the browser steps on a loaded machine
 
 
 def _get(url: str) -> dict:

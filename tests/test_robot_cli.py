@@ -10,6 +10,7 @@ from neurocoach._validate import InputError
 from neurocoach.cli.robot import robot_app
 from neurocoach.experiments.seed000 import robot_evaluate as re_
 from neurocoach.experiments.seed000.reported import SEED_REPORTED
+from store_helpers import count_trials
 
 # the closed loop's robot-test row (neurocoach.experiments.seed000.summary.summarise)
 CLOSED_LOOP_ROW = {"state", "distance_ft", "tilt_deg", "pan_deg", "action", "success_rate",
@@ -170,7 +171,6 @@ def test_an_evaluation_killed_by_sigkill_resumes_to_the_uninterrupted_results(
         tiny_run, tmp_path, kill_after_trials):
     """Issue 25 item 3: robot evaluate --resume, with demo's guarantee (but the timings)."""
     import signal
-    import sqlite3
     import subprocess
     import sys
     import time
@@ -181,19 +181,9 @@ def test_an_evaluation_killed_by_sigkill_resumes_to_the_uninterrupted_results(
     child = subprocess.Popen([sys.executable, "-c", KILLED_CHILD, str(run_dir)])
     store = run_dir / "run.sqlite"
 
-    def trials():
-        try:
-            db = sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=0.1)
-            try:
-                return db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
-            finally:
-                db.close()
-        except sqlite3.Error:
-            return -1
-
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and child.poll() is None:
-        if store.exists() and trials() >= kill_after_trials:
+        if store.exists() and count_trials(store) >= kill_after_trials:
             break
         time.sleep(0.01)
     assert child.poll() is None, "the evaluation ended before it could be killed"
@@ -206,3 +196,18 @@ def test_an_evaluation_killed_by_sigkill_resumes_to_the_uninterrupted_results(
     assert _comparable(resumed) == _comparable(uninterrupted)
     again = CliRunner().invoke(robot_app, ["evaluate", "--resume", str(run_dir)])
     assert isinstance(again.exception, InputError) and "complete" in str(again.exception)
+
+
+def test_the_printed_table_fits_80_columns(tiny_run):
+    """Issue 25 item 4: the bins were wrapped over two lines ("[-15," / "0)")."""
+    import os
+
+    from rich.console import Console
+
+    from neurocoach.report.robot_tables import by_state_table
+
+    console = Console(width=80, record=True, file=open(os.devnull, "w"))
+    console.print(by_state_table(tiny_run[1]))
+    text = console.export_text()
+    assert "…" not in text and max(len(line) for line in text.splitlines()) <= 80
+    assert "-15..0" in text  # state 0's pan bin, on one line

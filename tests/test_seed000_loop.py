@@ -15,6 +15,7 @@ from neurocoach._validate import InputError
 from neurocoach.experiments.seed000 import study as seed000
 from neurocoach.store.run_dir import RESULTS_FILENAME
 from neurocoach.store.run_store import STORE_FILENAME
+from store_helpers import count_trials
 
 TINY = dict(n_experts=2, throws_per_session=4, n_calibration_trials=120,
             robot_throws_per_state=5, n_trainees=1, coaching_throws_per_session=2)
@@ -115,17 +116,6 @@ from neurocoach.experiments.seed000 import study as seed000
 config = seed000.Seed000Config.preset("small", **{tiny})
 seed000.run(sys.argv[1], config, rng_seed=11)
 """
-
-
-def count_trials(path):
-    try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=0.1)
-        try:
-            return db.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
-        finally:
-            db.close()
-    except sqlite3.Error:
-        return -1
 
 
 # a kill in the teaching, in the robot test, in the coaching (a kill before the first

@@ -16,6 +16,7 @@ from rich.console import Console
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
 from neurocoach.cli import _logs
+from neurocoach.cli._options import check_out_or_resume
 
 app = typer.Typer(
     add_completion=False,
@@ -89,10 +90,8 @@ def demo(
                        "each teaching throw and the expert enacts it)."),
 ) -> None:
     """Run seed 000's closed loop on simulated experts, EEG and physics."""
-    if resume is not None:  # the checks before the heavy imports
-        if out is not None:
-            raise InputError("give either --out (a new run) or --resume (a stopped run), not both.")
-    else:
+    check_out_or_resume(out, resume)  # the checks before the heavy imports
+    if resume is None:
         check_option("--size", size, DEMO_SIZES)
         check_option("--teaching-mode", teaching_mode, DEMO_TEACHING_MODES)
         rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)

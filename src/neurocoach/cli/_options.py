@@ -13,7 +13,7 @@ from contextlib import contextmanager
 
 from neurocoach._validate import InputError
 
-__all__ = ["as_options"]
+__all__ = ["as_options", "check_out_or_resume"]
 
 
 @contextmanager
@@ -43,3 +43,13 @@ def as_options(options: Mapping[str, str]) -> Iterator[None]:
         if name in options:
             raise err.renamed(options[name]) from None
         raise
+
+
+def check_out_or_resume(out: object, resume: object, what: str = "run") -> None:
+    """Refuse ``--out`` and ``--resume`` given together, in one line.
+
+    ``what`` names what the command makes (``"run"``, ``"session"``).
+    """
+    if out is not None and resume is not None:
+        raise InputError(f"give either --out (a new {what}) or --resume (a stopped {what}), "
+                         "not both.")

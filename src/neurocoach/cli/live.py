@@ -28,7 +28,7 @@ from neurocoach._validate import (
     parse_int,
 )
 from neurocoach.cli import _logs
-from neurocoach.cli._options import as_options
+from neurocoach.cli._options import as_options, check_out_or_resume
 
 __all__ = ["live_app"]
 
@@ -171,9 +171,7 @@ def run(
     rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
     n = None if trials is None else parse_int("--trials", trials, min_value=1,
                                               max_value=1_000_000)
-    if resume is not None and out is not None:
-        raise InputError("give either --out (a new session) or --resume (a stopped "
-                         "session), not both.")
+    check_out_or_resume(out, resume, "session")
     from neurocoach.bci.live.config import load_lab_config
     from neurocoach.experiments.live.session import LiveSession
     from neurocoach.store import run_dir as rd

@@ -21,6 +21,7 @@ from rich.console import Console
 
 from neurocoach._validate import MAX_SEED, check_option, parse_int
 from neurocoach.cli import _logs
+from neurocoach.cli._options import check_out_or_resume
 from neurocoach.report.robot_tables import by_state_table
 
 logger = logging.getLogger(__name__)
@@ -51,13 +52,11 @@ def evaluate(
                    "are kept)."),
 ) -> None:
     """Teach the SAPM, throw its plan on the MuJoCo Jaco in every state, write robot.json."""
-    from neurocoach._validate import InputError
     from neurocoach.experiments.seed000 import robot_evaluate as re_
     from neurocoach.store import run_dir as rd
 
+    check_out_or_resume(out, resume)
     if resume is not None:
-        if out is not None:
-            raise InputError("give either --out (a new run) or --resume (a stopped run), not both.")
         directory, config, rng_seed = resume, None, 0
     else:
         check_option("--size", size, re_.SIZES)

@@ -22,7 +22,7 @@ from rich.console import Console
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
 from neurocoach.cli import _logs
-from neurocoach.cli._options import as_options
+from neurocoach.cli._options import as_options, check_out_or_resume
 from neurocoach.experiments.seed002.config import ALGORITHM_NAMES
 from neurocoach.report.seed002_tables import results_table
 
@@ -86,10 +86,8 @@ def seed002(
     from neurocoach.experiments.seed002 import study as s2
     from neurocoach.store import run_dir as rd
 
+    check_out_or_resume(out, resume)
     if resume is not None:
-        if out is not None:
-            raise InputError("give either --out (a new run) or --resume (a stopped run), "
-                             "not both.")
         if not resume.is_dir():
             raise InputError(f"--resume {resume}: no such directory.")
         directory, config, rng_seed = resume, None, 0

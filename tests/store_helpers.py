@@ -13,3 +13,18 @@ def count_trials(path) -> int:
             db.close()
     except sqlite3.Error:
         return -1
+
+
+def kill_after(child, store, n_trials: int, what: str, timeout_s: float = 120.0) -> None:
+    """SIGKILL ``child`` once its store holds ``n_trials`` trials; fail if it ended first."""
+    import signal
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and child.poll() is None:
+        if store.exists() and count_trials(store) >= n_trials:
+            break
+        time.sleep(0.01)
+    assert child.poll() is None, f"the {what} ended before it could be killed"
+    child.send_signal(signal.SIGKILL)
+    child.wait()

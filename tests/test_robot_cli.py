@@ -10,7 +10,7 @@ from neurocoach._validate import InputError
 from neurocoach.cli.robot import robot_app
 from neurocoach.experiments.seed000 import robot_evaluate as re_
 from neurocoach.experiments.seed000.reported import SEED_REPORTED
-from store_helpers import count_trials
+from store_helpers import kill_after
 
 # the closed loop's robot-test row (neurocoach.experiments.seed000.summary.summarise)
 CLOSED_LOOP_ROW = {"state", "distance_ft", "tilt_deg", "pan_deg", "action", "success_rate",
@@ -170,25 +170,14 @@ def _comparable(results):
 def test_an_evaluation_killed_by_sigkill_resumes_to_the_uninterrupted_results(
         tiny_run, tmp_path, kill_after_trials):
     """Issue 25 item 3: robot evaluate --resume, with demo's guarantee (but the timings)."""
-    import signal
     import subprocess
     import sys
-    import time
 
     uninterrupted = json.loads((tiny_run[0] / re_.RESULTS_FILENAME).read_text())
     run_dir = tmp_path / "killed"
     run_dir.mkdir()
     child = subprocess.Popen([sys.executable, "-c", KILLED_CHILD, str(run_dir)])
-    store = run_dir / "run.sqlite"
-
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and child.poll() is None:
-        if store.exists() and count_trials(store) >= kill_after_trials:
-            break
-        time.sleep(0.01)
-    assert child.poll() is None, "the evaluation ended before it could be killed"
-    child.send_signal(signal.SIGKILL)
-    child.wait()
+    kill_after(child, run_dir / "run.sqlite", kill_after_trials, "evaluation")
     assert not (run_dir / re_.RESULTS_FILENAME).exists()
     result = CliRunner().invoke(robot_app, ["evaluate", "--resume", str(run_dir)])
     assert result.exit_code == 0, result.output

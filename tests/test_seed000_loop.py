@@ -2,11 +2,9 @@
 
 import json
 import os
-import signal
 import sqlite3
 import subprocess
 import sys
-import time
 
 import pytest
 from threadpoolctl import threadpool_info
@@ -15,7 +13,7 @@ from neurocoach._validate import InputError
 from neurocoach.experiments.seed000 import study as seed000
 from neurocoach.store.run_dir import RESULTS_FILENAME
 from neurocoach.store.run_store import STORE_FILENAME
-from store_helpers import count_trials
+from store_helpers import count_trials, kill_after
 
 TINY = dict(n_experts=2, throws_per_session=4, n_calibration_trials=120,
             robot_throws_per_state=5, n_trainees=1, coaching_throws_per_session=2)
@@ -129,14 +127,7 @@ def test_resume_after_sigkill_ends_with_the_uninterrupted_results(
     run_dir.mkdir()
     child = subprocess.Popen([sys.executable, "-c", CHILD.format(tiny=TINY), str(run_dir)])
     store = run_dir / STORE_FILENAME
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and child.poll() is None:
-        if store.exists() and count_trials(store) >= kill_after_trials:
-            break
-        time.sleep(0.01)
-    assert child.poll() is None, "the run ended before it could be killed"
-    child.send_signal(signal.SIGKILL)
-    child.wait()
+    kill_after(child, store, kill_after_trials, "run")
     assert not (run_dir / RESULTS_FILENAME).exists()
     resumed = seed000.run(run_dir, resume=True)
     assert comparable(resumed) == comparable(uninterrupted)

@@ -88,12 +88,6 @@ def test_store_holds_every_trial_once(tiny_run):
     assert dupes == 0
 
 
-def test_same_seed_gives_the_same_results(tiny_run, tmp_path):
-    _, first = tiny_run
-    again = seed000.run(tmp_path / "again", tiny_config(), rng_seed=11)
-    assert comparable(again) == comparable(first)
-
-
 def test_other_seed_gives_other_results(tiny_run, tmp_path):
     _, first = tiny_run
     other = seed000.run(tmp_path / "other", tiny_config(), rng_seed=12)
@@ -137,11 +131,11 @@ def test_resume_after_sigkill_ends_with_the_uninterrupted_results(
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def test_the_results_do_not_move_with_the_thread_count(tiny_run, tmp_path):
-    """Issue 24 item 6: one BLAS/OpenMP thread gives what the machine's default gives."""
+def test_same_seed_gives_the_same_results_on_one_thread_or_the_default(tiny_run, tmp_path):
+    """The same seed in another process gives the same results; there with one BLAS/OpenMP
+    thread, so that on a machine whose default is more the thread count is checked too
+    (issue 24 item 6)."""
     default_threads = max(pool["num_threads"] for pool in threadpool_info())
-    if default_threads < 2:
-        pytest.skip("this machine runs one BLAS thread by default: nothing to compare")
     _, in_process = tiny_run
     run_dir = tmp_path / "one-thread"
     run_dir.mkdir()
@@ -149,7 +143,8 @@ def test_the_results_do_not_move_with_the_thread_count(tiny_run, tmp_path):
     subprocess.run([sys.executable, "-c", CHILD.format(tiny=TINY), str(run_dir)],
                    env=env, check=True, timeout=300)
     child = json.loads((run_dir / RESULTS_FILENAME).read_text())
-    assert comparable(child) == comparable(in_process)
+    assert comparable(child) == json.loads(json.dumps(comparable(in_process))), (
+        f"one thread against {default_threads}")
 
 
 def test_exploration_mode_lets_the_automaton_choose_and_is_reproducible(tmp_path):

@@ -1,6 +1,8 @@
-"""``compare.json`` end to end on a tiny world, and the ``learn compare`` command's refusals."""
+"""``compare.json`` end to end on a tiny world, its resume, and the command's refusals."""
 
 import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -9,6 +11,7 @@ from typer.testing import CliRunner
 from neurocoach._validate import InputError
 from neurocoach.cli.learn import learn_app
 from neurocoach.experiments.seed000 import learn_compare as lc
+from neurocoach.store.run_store import STORE_FILENAME
 
 
 def tiny_config(**overrides):
@@ -21,9 +24,21 @@ def tiny_config(**overrides):
     return lc.CompareConfig.preset("small", **{**values, **overrides})
 
 
-def test_compare_json_has_the_rows_the_issue_asks_for(tmp_path):
-    out = tmp_path / "run"
-    results = lc.run(out, tiny_config(), rng_seed=3)
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """An uninterrupted tiny comparison with two worker processes (n_jobs=2)."""
+    out = tmp_path_factory.mktemp("compare") / "run"
+    return out, lc.run(out, tiny_config(n_jobs=2), rng_seed=3)
+
+
+def comparable(results, *also):
+    """What a resumed run must give alike: all but the timings and the versions."""
+    return {k: v for k, v in json.loads(json.dumps(results)).items()
+            if k not in ("timing_s", "versions", *also)}
+
+
+def test_compare_json_has_the_rows_the_issue_asks_for(tiny_run):
+    out, results = tiny_run
     on_disk = json.loads((out / lc.RESULTS_FILENAME).read_text())
     assert on_disk["results"] == json.loads(json.dumps(results["results"]))
     rows = on_disk["results"]
@@ -46,6 +61,81 @@ def test_compare_json_has_the_rows_the_issue_asks_for(tmp_path):
     assert (out / lc.FIGURE_FILENAME).exists()
     with pytest.raises(InputError, match="already holds files"):
         lc.run(out, tiny_config(), rng_seed=3)
+    with pytest.raises(InputError, match="complete"):
+        lc.run(out, resume=True)
+
+
+KILLED_CHILD = """
+import sys
+sys.path.insert(0, {tests!r})
+from test_learn_cli import tiny_config
+from neurocoach.experiments.seed000 import learn_compare as lc
+lc.run(sys.argv[1], tiny_config(n_jobs=2), rng_seed=3)
+"""
+
+
+def _checkpoints(store) -> int:
+    import sqlite3
+
+    try:
+        db = sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=0.1)
+        try:
+            return db.execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0]
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return -1
+
+
+def test_a_comparison_killed_by_sigkill_resumes_to_the_uninterrupted_results(tiny_run,
+                                                                              tmp_path):
+    """Issue 25 item 3: killed (with its two workers alive) while the oracle is searched,
+    after the tables were committed; ``--resume`` at once is not refused by the workers'
+    copy of the lock, and ends with the uninterrupted compare.json."""
+    import signal
+    import time
+    from pathlib import Path
+
+    run_dir = tmp_path / "killed"
+    child = subprocess.Popen([sys.executable, "-c", KILLED_CHILD.format(
+        tests=str(Path(__file__).parent)), str(run_dir)])
+    store = run_dir / STORE_FILENAME
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and child.poll() is None and _checkpoints(store) < 1:
+        time.sleep(0.01)
+    assert child.poll() is None, "the comparison ended before it could be killed"
+    child.send_signal(signal.SIGKILL)
+    child.wait()
+    assert not (run_dir / lc.RESULTS_FILENAME).exists()
+    result = CliRunner().invoke(learn_app, ["compare", "--resume", str(run_dir)])
+    assert result.exit_code == 0, result.output
+    resumed = json.loads((run_dir / lc.RESULTS_FILENAME).read_text())
+    assert comparable(resumed) == comparable(tiny_run[1])
+
+
+def test_a_resumed_comparison_reads_its_finished_batches_instead_of_running_them(
+        tiny_run, tmp_path, monkeypatch):
+    """Stopped (Ctrl-C) in the second of the two batches of runs: the resume runs that one
+    only, and the batch read back from the store gives the rows it gave."""
+    real, calls = lc._run_batch, []
+
+    def second_interrupts(context, batch, runs, space):
+        calls.append(batch)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(context, batch, runs, space)
+
+    monkeypatch.setattr(lc, "_run_batch", second_interrupts)
+    out = tmp_path / "stopped"
+    with pytest.raises(KeyboardInterrupt):
+        lc.run(out, tiny_config(n_jobs=1), rng_seed=3)
+    calls.clear()
+    monkeypatch.setattr(lc, "_run_batch", lambda *job: calls.append(job[1]) or real(*job))
+    resumed = lc.run(out, resume=True)
+    assert calls == [1]
+    assert comparable(resumed, "config") == comparable(tiny_run[1], "config")
+    config = json.loads(json.dumps(tiny_run[1]["config"]))
+    assert json.loads(json.dumps(resumed["config"])) == {**config, "n_jobs": 1}
 
 
 def test_config_refuses_bad_values():

@@ -145,6 +145,31 @@ def test_a_second_process_on_the_same_run_is_refused_at_once(tmp_path):
     run_store.open_existing(tmp_path).close()
 
 
+def test_a_forked_worker_does_not_keep_the_run_s_lock(tmp_path):
+    """A worker forked while the store is open (learn compare's pool) drops its copy of
+    the lock: the run can be opened again while the worker still lives."""
+    import os
+    import signal
+
+    _store_with_pages(tmp_path, n_trials=1)
+    store = run_store.open_existing(tmp_path)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the worker: says it is up, then waits to be killed
+        os.write(write, b"up")
+        signal.pause()
+        os._exit(0)
+    try:
+        assert os.read(read, 2) == b"up"
+        store.close()
+        run_store.open_existing(tmp_path).close()  # refused if the worker held the lock
+    finally:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        os.close(read)
+        os.close(write)
+
+
 def test_a_store_that_fails_mid_run_ends_in_one_line(tmp_path, monkeypatch, capsys):
     from neurocoach.cli import main
     from neurocoach.experiments.seed000 import study

@@ -120,7 +120,8 @@ _add_subcommands()
 
 
 #: Commands that continue a stopped run with ``--resume DIR``.
-_RESUMABLE = (("demo",), ("experiment", "seed002"), ("live", "run"), ("robot", "evaluate"))
+_RESUMABLE = (("demo",), ("experiment", "seed002"), ("learn", "compare"), ("live", "run"),
+              ("robot", "evaluate"))
 
 
 def _interrupted(args: list[str]) -> str:

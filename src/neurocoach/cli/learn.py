@@ -3,6 +3,7 @@
 ``neurocoach learn compare --size small|paper --seed N --out DIR`` runs the learner
 comparison (:mod:`neurocoach.experiments.seed000.learn_compare`) and writes ``compare.json`` and
 the Fig. 6 plot into a new directory; a directory that holds anything is refused.
+``--resume DIR`` continues a stopped comparison from the parts its store holds.
 ``--learners`` picks learners (names or the groups ``default``, ``table``, ``deep``,
 ``all``, comma-separated), ``--channels`` the decoder channels (``binary``, ``eeg``; both
 by default), ``--deep-runs`` the runs of the deep learners. Bad
@@ -20,6 +21,7 @@ from rich.console import Console
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
 from neurocoach.cli import _logs
+from neurocoach.cli._options import check_out_or_resume
 from neurocoach.report.learn_tables import eeg_table, summary_table
 
 learn_app = typer.Typer(
@@ -86,23 +88,30 @@ def compare(
         "closed loop's simulated EEG and detectors)."),
     deep_runs: Optional[str] = typer.Option(
         None, help="Runs of each deep learner (default: the size's, 10 small, 20 paper)."),
+    resume: Optional[Path] = typer.Option(
+        None, help="Continue the stopped comparison in this directory (its options are "
+                   "kept)."),
 ) -> None:
     """Run the learners on the same trials through each decoder channel and write compare.json."""
     from neurocoach.experiments.seed000 import learn_compare as lc
     from neurocoach.store import run_dir as rd
 
-    check_option("--size", size, lc.SIZES)
-    rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
-    overrides = {"learners": parse_learners(learners), "channels": parse_channels(channels)}
-    if deep_runs is not None:
-        overrides["deep_runs"] = parse_int("--deep-runs", deep_runs, min_value=1,
-                                           max_value=10_000)
-    config = lc.CompareConfig.preset(size, **overrides)
-    directory = rd.new_run_dir(out, lc.KIND)  # refuses a directory that holds anything
+    check_out_or_resume(out, resume, "comparison")
+    if resume is not None:
+        directory, config, rng_seed = resume, None, 0
+    else:
+        check_option("--size", size, lc.SIZES)
+        rng_seed = parse_int("--seed", seed, min_value=0, max_value=MAX_SEED)
+        overrides = {"learners": parse_learners(learners), "channels": parse_channels(channels)}
+        if deep_runs is not None:
+            overrides["deep_runs"] = parse_int("--deep-runs", deep_runs, min_value=1,
+                                               max_value=10_000)
+        config = lc.CompareConfig.preset(size, **overrides)
+        directory = rd.new_run_dir(out, lc.KIND, resumable=True)  # refuses a non-empty one
     with _logs.run_log(directory), _logs.progress("[bold]learner comparison (runs)",
                                                   console) as progress:
         task = progress.add_task("runs", total=None)
-        results = lc.run(directory, config, rng_seed,
+        results = lc.run(directory, config, rng_seed, resume=resume is not None,
                          advance=lambda k: progress.advance(task, k),
                          on_total=lambda n: progress.update(task, total=n))
     console.print(summary_table(results))

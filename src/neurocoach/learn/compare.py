@@ -45,6 +45,7 @@ The module is generic: worlds and evaluators are anything with the methods of
 
 from __future__ import annotations
 
+import json
 import logging
 import zlib
 from collections.abc import Callable, Sequence
@@ -73,6 +74,8 @@ __all__ = [
     "LearnerRun",
     "as_channel",
     "run_learners",
+    "runs_to_arrays",
+    "runs_from_arrays",
     "oracle_ratio",
     "mean_and_ci95",
 ]
@@ -304,6 +307,41 @@ class LearnerRun:
     winning_share: np.ndarray | None
     channel: str = "binary"
     used_share: float = 1.0
+
+
+def runs_to_arrays(records: Sequence[LearnerRun]) -> dict[str, np.ndarray]:
+    """A batch's :class:`LearnerRun` records as plain arrays (a checkpoint; no pickle).
+
+    ``"meta"`` is a 0-d string array holding, per record, its learner's name, channel,
+    accuracy, used share, budgets and whether it has a winning share, as JSON; then
+    ``"r{i}_planned_{budget}"`` and ``"r{i}_winning"``. Floats survive exactly (JSON
+    writes the shortest repr that reads back the same double).
+    """
+    meta, arrays = [], {}
+    for i, record in enumerate(records):
+        meta.append({"learner": record.spec.name, "channel": record.channel,
+                     "accuracy": float(record.accuracy), "used_share": float(record.used_share),
+                     "budgets": sorted(int(b) for b in record.planned_success),
+                     "winning": record.winning_share is not None})
+        for b, planned in record.planned_success.items():
+            arrays[f"r{i}_planned_{int(b)}"] = np.asarray(planned, dtype=float)
+        if record.winning_share is not None:
+            arrays[f"r{i}_winning"] = np.asarray(record.winning_share, dtype=float)
+    arrays["meta"] = np.array(json.dumps(meta))
+    return arrays
+
+
+def runs_from_arrays(arrays: dict[str, np.ndarray], specs: dict[str, LearnerSpec]
+                     ) -> list[LearnerRun]:
+    """The records :func:`runs_to_arrays` wrote, their specs looked up by name in ``specs``."""
+    records = []
+    for i, item in enumerate(json.loads(str(arrays["meta"]))):
+        records.append(LearnerRun(
+            specs[item["learner"]], item["accuracy"],
+            {b: arrays[f"r{i}_planned_{b}"] for b in item["budgets"]},
+            arrays[f"r{i}_winning"] if item["winning"] else None,
+            item["channel"], item["used_share"]))
+    return records
 
 
 def run_learners(entries: Sequence[tuple], world, evaluator, *,

@@ -17,8 +17,10 @@ Tables
     parameters as JSON. ``(session_id, trial_index)`` is unique, so a trial can never be
     counted twice.
 ``checkpoints``
-    Snapshots of learner state (``numpy.savez`` bytes) taken at session ends. The trial
-    log is the source of truth; a checkpoint is only a speed-up for resuming.
+    Named snapshots (``numpy.savez`` bytes, read back without pickle): learner state
+    taken at session ends, where the trial log is the source of truth and a checkpoint
+    only a speed-up; and, for runs without trials (``learn compare``), each finished
+    batch of work, which a resumed run reads instead of doing again.
 ``live_trials``
     A live session's trials (schema 2): the record ``live.json`` holds, as JSON, and the
     trial's EEG windows (``numpy.savez`` bytes) where the session needs them again
@@ -29,6 +31,9 @@ Tables
 The file is opened in WAL mode. :func:`open_existing` checks a store read-only before
 anything writes to it, so a corrupt file or one from a newer schema is reported and left
 exactly as it was.
+
+A process forked while a store is open (a worker pool) does not keep the run's lock: a
+parent killed with its workers still alive can be resumed at once.
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ import json
 import logging
 import os
 import sqlite3
+import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -138,6 +144,27 @@ def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
+#: The stores open in this process (a forked child drops their locks).
+_OPEN: weakref.WeakSet[RunStore] = weakref.WeakSet()
+
+
+def _drop_locks_in_child() -> None:  # pragma: no cover (runs in the forked child)
+    """After a fork, the child closes its copies of the run directories' lock.
+
+    An ``flock`` belongs to the open file, which a fork shares: a worker that outlived its
+    killed parent would otherwise hold the run's lock, and ``--resume`` be refused until
+    it ended. The child never writes the store (only the parent does).
+    """
+    for store in list(_OPEN):
+        if store._lock_fd is not None:
+            os.close(store._lock_fd)
+            store._lock_fd = None
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_drop_locks_in_child)
+
+
 class RunStore:
     """A run's SQLite store. Create with :func:`create` or :func:`open_existing`."""
 
@@ -146,6 +173,7 @@ class RunStore:
         self._db = connection
         self.path = path
         self._lock_fd = lock_fd  # the run directory's lock, held while open
+        _OPEN.add(self)
 
     # --------------------------------------------------------------- runs
     def add_run(self, kind: str, config: dict[str, Any], rng_seed: int) -> int:

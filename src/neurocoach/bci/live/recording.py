@@ -16,27 +16,18 @@ it.
 
 from __future__ import annotations
 
-import ctypes
 import logging
-import signal
 import subprocess
-import sys
 import time
 from importlib.resources import files
 from pathlib import Path
 
+from neurocoach._processes import die_with_parent
 from neurocoach._validate import InputError
 
 __all__ = ["XDFRecorder", "load_recording"]
 
 logger = logging.getLogger(__name__)
-
-_PR_SET_PDEATHSIG = 1
-
-
-def _die_with_parent() -> None:  # pragma: no cover (runs in the child)
-    if sys.platform.startswith("linux"):
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def _labrecorder_cli() -> Path:
@@ -79,7 +70,7 @@ class XDFRecorder:
         log = open(self.log_path, "a")
         self._process = subprocess.Popen(
             [str(_labrecorder_cli()), str(self.path), *predicates], stdin=subprocess.PIPE,
-            stdout=log, stderr=subprocess.STDOUT, preexec_fn=_die_with_parent)
+            stdout=log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
         log.close()
         end = time.monotonic() + self.timeout_s
         while time.monotonic() < end:

@@ -75,6 +75,7 @@ from typing import Any
 
 import numpy as np
 
+from neurocoach._processes import die_with_parent
 from neurocoach._validate import InputError, check_int, check_option
 from neurocoach.bci.eeg_channel import EEGChannel, EEGChannelConfig, build_eeg_channel
 from neurocoach.learn.bandits import UCB1, ThompsonSampling
@@ -85,6 +86,8 @@ from neurocoach.learn.compare import (
     mean_and_ci95,
     oracle_ratio,
     run_learners,
+    runs_from_arrays,
+    runs_to_arrays,
 )
 from neurocoach.learn.deep_bandit import action_index
 from neurocoach.learn.deep_sb3 import ALGORITHMS as DEEP_ALGORITHMS
@@ -109,6 +112,7 @@ from neurocoach.learn.throw_actions import (
 )
 from neurocoach.report.learn_figures import save_fig6
 from neurocoach.store import run_dir as rd
+from neurocoach.store import run_store
 from neurocoach.world.ring_throw import N_STATES
 
 logger = logging.getLogger(__name__)
@@ -229,6 +233,9 @@ class CompareConfig:
     eeg_pool_trials: int = 1000
 
     def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):  # a stored config's lists are tuples again
+            if isinstance(getattr(self, field.name), list):
+                object.__setattr__(self, field.name, tuple(getattr(self, field.name)))
         check_option("size", self.size, SIZES)
         check_int("n_runs", self.n_runs, min_value=1)
         check_int("junction_runs", self.junction_runs, min_value=0)
@@ -443,7 +450,9 @@ def _pool(n_jobs: int) -> ProcessPoolExecutor | None:
     # fork where the platform has it: workers inherit what they need and do not re-import
     # the caller's main module (which spawn would run again)
     method = "fork" if "fork" in get_all_start_methods() else "spawn"
-    return ProcessPoolExecutor(max_workers=n_jobs, mp_context=get_context(method))
+    # a worker ends with the run: a killed run leaves no worker computing for nobody
+    return ProcessPoolExecutor(max_workers=n_jobs, mp_context=get_context(method),
+                               initializer=die_with_parent)
 
 
 def _parallel(pool, function, jobs: list[tuple]) -> list:
@@ -550,22 +559,46 @@ def _run_batch(context: _Context, batch: int, runs: tuple[int, ...], space: str
                         rng_seed=context.rng_seed, learner_kind=_LEARNER, winning=winning)
 
 
+@dataclass
+class _Checkpoints:
+    """A run's finished work in its store: what a resumed run reads instead of redoing."""
+
+    store: run_store.RunStore
+    run_id: int
+
+    def load(self, name: str) -> dict[str, np.ndarray] | None:
+        saved = self.store.load_checkpoint(self.run_id, name)
+        return None if saved is None else saved[1]
+
+    def save(self, name: str, n_runs: int, arrays: dict[str, np.ndarray]) -> None:
+        self.store.save_checkpoint(self.run_id, name, n_runs, arrays)
+
+
 def _run_all(context: _Context, space: str, n_runs: int, runs_per_batch: int, pool,
-             advance: Callable[[int], None]) -> list[list]:
+             advance: Callable[[int], None], checkpoints: _Checkpoints) -> list[list]:
+    """Every batch of a group, each committed to the store as it ends (``"{space}-{b}"``);
+    batches already there (a resumed run) are read back, not run again."""
     if not _entries(context, space):
         return []
     batches = [tuple(range(lo, min(lo + runs_per_batch, n_runs)))
                for lo in range(0, n_runs, runs_per_batch)]
-    jobs = [(context, b, runs, space) for b, runs in enumerate(batches)]
-    results = []
-    if pool is None:
-        for job in jobs:
-            results.append(_run_batch(*job))
-            advance(len(job[2]))
-        return results
-    for job, result in zip(jobs, pool.map(_run_batch, *zip(*jobs))):
-        results.append(result)
-        advance(len(job[2]))
+    specs = learner_specs(context.config.grid.dims, (2,) * 18)
+    results: list[list] = [[] for _ in batches]
+    jobs = []
+    for b, runs in enumerate(batches):
+        saved = checkpoints.load(f"{space}-{b}")
+        if saved is None:
+            jobs.append((context, b, runs, space))
+        else:
+            results[b] = runs_from_arrays(saved, specs)
+            advance(len(runs))
+    if jobs:
+        done = (map(_run_batch, *zip(*jobs)) if pool is None
+                else pool.map(_run_batch, *zip(*jobs)))
+        for (_, b, runs, _), result in zip(jobs, done):
+            checkpoints.save(f"{space}-{b}", len(runs), runs_to_arrays(result))
+            results[b] = result
+            advance(len(runs))
     return results
 
 
@@ -691,21 +724,29 @@ def _deep_settings(config: CompareConfig, specs: dict[str, LearnerSpec]) -> dict
 
 
 def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int = 0, *,
-        advance: Callable[[int], None] | None = None,
+        resume: bool = False, advance: Callable[[int], None] | None = None,
         on_total: Callable[[int], None] | None = None) -> dict[str, Any]:
     """Run the comparison and write ``compare.json`` (and the Fig. 6 plot) into a new directory.
+
+    Every finished part (the two tables, the oracle, each batch of runs) is committed to
+    the run's store (``run.sqlite``) as it ends; ``resume=True`` continues a stopped run
+    from what it holds and writes the ``compare.json`` the run would have written
+    uninterrupted (but ``timing_s``, which counts this process's work).
 
     Parameters
     ----------
     run_dir : Path or None
         A new or empty directory (:func:`~neurocoach.store.run_dir.new_run_dir`);
-        None makes ``runs/learn-compare-<time>``.
+        None makes ``runs/learn-compare-<time>``. With ``resume=True``, the stopped run's
+        directory.
     config : CompareConfig, optional
-        Default: the small preset.
+        Default: the small preset. Ignored when resuming (the stored one is used).
     rng_seed : int
-        The seed of every stream.
+        The seed of every stream (ignored when resuming: the stored one is used).
+    resume : bool
+        Continue the run stored in ``run_dir``.
     advance, on_total : callable, optional
-        Progress hooks, counted in runs.
+        Progress hooks, counted in runs (those read back from the store included).
 
     Returns
     -------
@@ -718,12 +759,54 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
         ``oracle``, ``grid``, ``fig6``, ``goal``, ``timing_s``, and apart from ours
         ``rng_seed``, ``config``, ``versions``, ``seed_reported``.
     """
-    config = config or CompareConfig.preset("small")
-    if not config.learners:
-        config = dataclasses.replace(config, learners=default_learners())
-    rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
-    directory = rd.new_run_dir(run_dir, KIND)
-    advance = advance or (lambda k: None)
+    if resume:
+        store, config, rng_seed, run_id = run_store.resume_run(
+            Path(run_dir), KIND, CompareConfig, RESULTS_FILENAME)
+        directory = Path(run_dir)
+    else:
+        config = config or CompareConfig.preset("small")
+        if not config.learners:
+            config = dataclasses.replace(config, learners=default_learners())
+        rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
+        directory = rd.new_run_dir(run_dir, KIND, resumable=True)
+        store = run_store.create(directory, (KIND, config.to_dict(), rng_seed))
+        run_id = int(store.run()["run_id"])
+    with store:
+        results = _compare(directory, config, rng_seed, _Checkpoints(store, run_id),
+                           advance or (lambda k: None), on_total)
+        rd.write_json_exclusive(directory / RESULTS_FILENAME, results)
+        store.set_status(run_id, "complete")
+    logger.info("learn compare: %s written (%s)", directory / RESULTS_FILENAME,
+                results["timing_s"])
+    return results
+
+
+def _measured_tables(grid: ThrowGrid, config: CompareConfig, rng_seed: int, pool,
+                     checkpoints: _Checkpoints) -> GridTables:
+    saved = checkpoints.load("tables")
+    if saved is not None:
+        return GridTables(saved["teach"], saved["evaluate"])
+    tables = grid_tables(grid, config, rng_seed, pool)
+    checkpoints.save("tables", 0, {"teach": tables.teach, "evaluate": tables.evaluate})
+    return tables
+
+
+def _measured_oracle(grid: ThrowGrid, tables: GridTables, config: CompareConfig,
+                     rng_seed: int, pool, checkpoints: _Checkpoints) -> OracleResult:
+    saved = checkpoints.load("oracle")
+    if saved is not None:
+        return OracleResult(saved["parameters"], saved["success"], saved["search_success"],
+                            config.oracle_measure_throws)
+    best = oracle(grid, tables, config, rng_seed, pool)
+    checkpoints.save("oracle", 0, {"parameters": best.parameters, "success": best.success,
+                                   "search_success": best.search_success})
+    return best
+
+
+def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints: _Checkpoints,
+             advance: Callable[[int], None], on_total: Callable[[int], None] | None
+             ) -> dict[str, Any]:
+    """The comparison of :func:`run`, its finished parts kept in ``checkpoints``."""
     specs = learner_specs(config.grid.dims, (2,) * 18)
     groups = {_group(specs[n]) for n in config.learners}
     junction_runs = config.junction_runs if "junction" in groups else 0
@@ -736,10 +819,10 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
     pool = _pool(config.n_jobs)
     try:
         t0 = time.perf_counter()
-        tables = grid_tables(grid, config, rng_seed, pool)
+        tables = _measured_tables(grid, config, rng_seed, pool, checkpoints)
         timing["tables"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        best = oracle(grid, tables, config, rng_seed, pool)
+        best = _measured_oracle(grid, tables, config, rng_seed, pool, checkpoints)
         timing["oracle"] = time.perf_counter() - t0
         winning = tables.evaluate >= tables.evaluate.max(axis=1, keepdims=True) - WINNING_MARGIN
         quantiser = None
@@ -755,15 +838,16 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
         context = _Context(config, rng_seed, tables, winning, quantiser, eeg)
         t0 = time.perf_counter()
         grid_batches = _run_all(context, "grid", grid_runs, config.runs_per_batch, pool,
-                                advance)
+                                advance, checkpoints)
         timing["grid_learners"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         junction_batches = _run_all(context, "junction", junction_runs,
-                                    config.junction_runs_per_batch, pool, advance)
+                                    config.junction_runs_per_batch, pool, advance,
+                                    checkpoints)
         timing["junction_learners"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         deep_batches = _run_all(context, "deep", deep_runs, config.deep_runs_per_batch, pool,
-                                advance)
+                                advance, checkpoints)
         timing["deep_learners"] = time.perf_counter() - t0
     finally:
         if pool is not None:
@@ -805,7 +889,5 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
     }
     figure = save_fig6(fig6, directory / FIGURE_FILENAME)
     results["figures"] = [figure.name] if figure else []
-    rd.write_json_exclusive(directory / RESULTS_FILENAME, results)
-    logger.info("learn compare: %s written (%s)", directory / RESULTS_FILENAME, timing)
     return results
 

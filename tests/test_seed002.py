@@ -266,7 +266,8 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     out = tmp_path / "study"
     result = runner.invoke(app, TINY + ["--seed", "3", "--out", str(out)])
     assert result.exit_code == 0, result.output
-    assert "random / textbook / oracle" in result.output  # not a terminal: not squeezed
+    assert "Anchors" in result.output and "max/mean" in result.output
+    assert max(map(len, result.output.splitlines())) <= 80  # issue 25 item 4
     data = json.loads((out / "seed002.json").read_text())
     assert data["rng_seed"] == 3 and data["size"] == "small"
     assert {"results", "anchors", "config", "versions", "seed_reported", "eeg"} <= set(data)
@@ -288,7 +289,7 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     assert final["n_episodes"] == 10
     assert row["oracle_success_same_episodes"] == final["oracle_success"] == 1.0  # a reach
     assert row["fraction_of_oracle"] == row["test_success_mean"]
-    assert "of oracle (same episodes)" in result.output
+    assert "of oracle: test success over the oracle's" in " ".join(result.output.split())
     assert data["seed_reported"]["best"]["test_success_max"] == 0.927
     assert "seed_reported" not in json.dumps(data["results"])
     assert (out / "table1.csv").exists() and (out / "fig5_test_success.png").exists()

@@ -24,7 +24,7 @@ from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
 from neurocoach.cli import _logs
 from neurocoach.cli._options import as_options, check_out_or_resume
 from neurocoach.experiments.seed002.config import ALGORITHM_NAMES
-from neurocoach.report.seed002_tables import results_table
+from neurocoach.report.seed002_tables import anchors_table, eeg_table, results_table
 
 logger = logging.getLogger(__name__)
 
@@ -35,8 +35,6 @@ console = Console()
 _OPTIONS = {"size": "--size", "algorithms": "--algos", "stages": "--stages",
             "conditions": "--conditions", "n_seeds": "--n-seeds", "total_timesteps": "--steps",
             "eeg_accuracies": "--eeg-accuracies", "condition": "--conditions"}
-#: Characters per line of the results table when the output is not a terminal.
-_LOG_WIDTH = 180
 
 
 def _split(name: str, text: str | None) -> list[str] | None:
@@ -120,9 +118,11 @@ def seed002(
                          on_total=lambda n: progress.update(task, total=n),
                          advance=lambda k: progress.advance(task, k),
                          on_run=lambda name: progress.update(task, description=name))
-    if not console.is_terminal:  # a log gets the table whole, not squeezed into 80
-        console.width = max(console.width, _LOG_WIDTH)
     console.print(results_table(results))
+    console.print(anchors_table(results))
+    eeg = eeg_table(results)
+    if eeg is not None:
+        console.print(eeg)
     gif_note = results["gif"].get("path") or f"no GIF ({results['gif'].get('reason')})"
     console.print(f"Run directory: {directory} ({s2.RESULTS_FILENAME}, "
                   f"{', '.join(results['figures'])}, {gif_note}), "

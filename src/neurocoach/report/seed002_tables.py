@@ -1,47 +1,91 @@
-"""Seed 002's printed table: our rows beside the seed's Table I, and the anchors."""
+"""Seed 002's printed tables: our rows beside the seed's Table I, the anchors, the EEG rows.
+
+Each fits 80 columns: short two-line headers, step counts in thousands, and what each
+column means in the caption under the table (issue 25 item 4).
+"""
 
 from __future__ import annotations
 
 import math
 
+from rich import box
 from rich.table import Table
 
-__all__ = ["results_table"]
+__all__ = ["anchors_table", "eeg_table", "results_table"]
+
+_CAPTION = ("runs: seeds x steps; test: final test success, mean over seeds; max: the "
+            "best evaluation after convergence; conv.: episodes to converge; of oracle: "
+            "test success over the oracle's on the same test episodes (its value in "
+            "the anchors table); seed: seed 002's Table I max/mean (DDPG+HER, stage 3)")
+
+
+def _table(title: str, caption: str) -> Table:
+    """A table without vertical rules: the columns' room goes to their values."""
+    return Table(title=title, caption=caption, box=box.SIMPLE_HEAD, show_edge=False,
+                 pad_edge=False, collapse_padding=True)
+
+
+def _steps(n: int) -> str:
+    """A step count in thousands where it is one (``250k``), else as it is."""
+    return f"{n // 1000}k" if n >= 1000 and n % 1000 == 0 else str(n)
 
 
 def _of_oracle(row: dict) -> str:
-    """``fraction_of_oracle`` and the oracle it is of, e.g. ``0.956 of 0.91``."""
-    frac, oracle = row.get("fraction_of_oracle"), row.get("oracle_success_same_episodes")
-    if oracle is None:
+    """``fraction_of_oracle`` with three decimals, ``-`` when it is undefined."""
+    if row.get("oracle_success_same_episodes") is None:
         return ""
-    return f"{frac:.3f} of {oracle:.2f}" if frac is not None else f"- of {oracle:.2f}"
+    frac = row.get("fraction_of_oracle")
+    return "-" if frac is None else f"{frac:.3f}"
+
+
+def _cells(row: dict) -> list[str]:
+    return [str(row["stage"]), row["condition"], f"{row['seeds']}x{_steps(row['timesteps'])}",
+            f"{row['test_success_mean']:.2f}", f"{row['test_success_max']:.2f}",
+            f"{row['episodes_to_converge']:.0f}", _of_oracle(row)]
+
+
+_HEADERS = ("st.", "condition", "runs", "test", "max", "conv.", "of\noracle")
 
 
 def results_table(results: dict) -> Table:
-    """Our rows beside the seed's Table I numbers, and the anchors."""
+    """Our rows (environment reward) beside the seed's Table I numbers."""
     seed = {r["condition"]: r for r in results["seed_reported"]["table_i"]}
-    anchors = {(a["stage"], a["condition"]): a for a in results["anchors"]}
-    table = Table(title=f"Seed 002 ({results['size']} size): final test success; "
-                        "seed's Table I beside (DDPG+HER, stage 3)")
-    for col in ("algorithm", "stage", "condition", "seeds", "steps", "test mean",
-                "max after conv.", "episodes to conv.", "random / textbook / oracle",
-                "of oracle (same episodes)", "seed max / mean"):
-        table.add_column(col)
+    table = _table(f"Seed 002 ({results['size']} size): final test success, seed 002's "
+                   "Table I beside", _CAPTION)
+    for column in ("algorithm", *_HEADERS, "seed\nmax/mean"):
+        table.add_column(column, no_wrap=True)
     for r in results["results"]:
-        a = anchors.get((r["stage"], r["condition"]))
         s = seed.get(r["condition"]) if (r["algorithm"], r["stage"]) == ("ddpg_her", 3) else None
-        table.add_row(r["algorithm"], str(r["stage"]), r["condition"], str(r["seeds"]),
-                      str(r["timesteps"]), f"{r['test_success_mean']:.2f}",
-                      f"{r['test_success_max']:.2f}", f"{r['episodes_to_converge']:.0f}",
-                      f"{a['random_success']:.2f} / {a.get('textbook_success', math.nan):.2f}"
-                      f" / {a['oracle_success']:.2f}" if a else "",
-                      _of_oracle(r),
-                      f"{s['test_success_max']:.3f} / {s['test_success_mean']:.3f}" if s else "")
-    for r in results["eeg"]["rows"]:
-        label = "env reward" if r["eeg_model"] is None else \
-            f"EEG {r['eeg_model']} acc {r['eeg_accuracy']:.2f}"
-        table.add_row(f"{r['algorithm']} ({label})", str(r["stage"]), r["condition"],
-                      str(r["seeds"]), str(r["timesteps"]), f"{r['test_success_mean']:.2f}",
-                      f"{r['test_success_max']:.2f}", f"{r['episodes_to_converge']:.0f}", "",
-                      _of_oracle(r), "")
+        table.add_row(r["algorithm"], *_cells(r),
+                      f"{s['test_success_max']:.3f}/{s['test_success_mean']:.3f}" if s else "")
+    return table
+
+
+def anchors_table(results: dict) -> Table:
+    """The success of a random policy, the textbook shot and the oracle, per stage and scene."""
+    table = _table("Anchors: success without learning, on the test episodes",
+                   "textbook: the shot sized by the textbook stopping distance; "
+                   "oracle: that shot refined by a physics search (the yardstick of "
+                   "'of oracle')")
+    for column in ("stage", "condition", "random", "textbook", "oracle"):
+        table.add_column(column, no_wrap=True)
+    for a in results["anchors"]:
+        table.add_row(str(a["stage"]), a["condition"], f"{a['random_success']:.2f}",
+                      f"{a.get('textbook_success', math.nan):.2f}", f"{a['oracle_success']:.2f}")
+    return table
+
+
+def eeg_table(results: dict) -> Table | None:
+    """The runs learnt from a decoded EEG reward beside the environment's (None without)."""
+    rows = results["eeg"]["rows"]
+    if not rows:
+        return None
+    table = _table("Learnt from a decoded EEG reward (env: the environment's reward)",
+                   "reward: the EEG reward model and the decoder's accuracy; the other "
+                   "columns as in the first table")
+    for column in ("algorithm", "reward", *_HEADERS):
+        table.add_column(column, no_wrap=True)
+    for r in rows:
+        reward = "env" if r["eeg_model"] is None else f"{r['eeg_model']} {r['eeg_accuracy']:.2f}"
+        table.add_row(r["algorithm"], reward, *_cells(r))
     return table

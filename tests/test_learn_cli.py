@@ -65,6 +65,38 @@ def test_compare_json_has_the_rows_the_issue_asks_for(tiny_run):
         lc.run(out, resume=True)
 
 
+def test_the_figures_draw_every_curve_with_its_band_and_the_headline_references(
+        tiny_run, tmp_path, monkeypatch):
+    """Issue 25 item 5: Fig. 6 as one panel per kind of learner, each curve with its 95 %
+    band over runs (from ``se``), the seed's rule in grey in the other panels; the oracle
+    ratio against accuracy and budget with the goal and the grid's throws drawn."""
+    from figure_helpers import horizontal_lines, lines, saved_figures
+    from neurocoach.report.learn_figures import save_fig6, save_oracle_ratio
+
+    out, results = tiny_run
+    assert results["figures"] == [lc.FIGURE_FILENAME, lc.RATIO_FIGURE_FILENAME]
+    fig6 = results["fig6"]
+    for name, by_key in fig6["curves"].items():
+        assert fig6["runs"][name]["0.9"] == 3
+        assert len(fig6["se"][name]["0.9"]) == len(by_key["0.9"]) == 10
+    figures = saved_figures(monkeypatch)
+    save_fig6(fig6, tmp_path / "fig6.png")
+    save_oracle_ratio(results, tmp_path / "ratio.png")
+    drawn = figures["fig6.png"]
+    titles = [ax.get_title() for ax in drawn.axes if ax.get_visible()]
+    assert titles == ["seed 000's rules", "automata", "value learners and bandits"]
+    curves = {(i, label): y for i, label, y in lines(drawn)}
+    assert np.allclose(curves[(2, "thompson+posterior (3 runs)")],
+                       fig6["curves"]["thompson+posterior"]["0.9"])
+    assert (1, "seed-normalised (seed 000's rule)") in curves  # the grey reference
+    assert sum(len(ax.collections) for ax in drawn.axes) == 3  # one band per curve
+    ratio = horizontal_lines(figures["ratio.png"])
+    for panel in (0, 1):
+        assert (panel, "goal: 0.9 of the oracle", 0.9) in ratio
+        assert (panel, "a random grid throw",
+                results["reference"]["random_grid_action_ratio"]) in ratio
+
+
 KILLED_CHILD = """
 import sys
 sys.path.insert(0, {tests!r})

@@ -110,7 +110,7 @@ def test_a_deep_learner_gets_exactly_its_budget_of_the_worlds_trials():
     assert n_trials == 6 * world.n_rows
     assert set(record.planned_success) == {4, 6}
     assert record.planned_success[6].shape == (2, N_STATES)
-    assert record.winning_share.shape == (6,) and np.all((0 <= record.winning_share)
+    assert record.winning_share.shape == (2, 6) and np.all((0 <= record.winning_share)
                                                          & (record.winning_share <= 1))
 
 

@@ -61,6 +61,35 @@ def test_robot_json_has_the_closed_loops_fields_and_the_agreement_figures(tiny_r
     assert (out / "run.sqlite").exists()
 
 
+def test_the_figures_draw_the_seed_s_values_beside_the_jaco_s(tiny_run, tmp_path,
+                                                               monkeypatch):
+    """Issue 25 item 5: robot evaluate draws the closed loop's three figures for the Jaco,
+    each with seed 000's values (Table V per state, the text's 81 % within 6 in for
+    Fig. 7, Table VI per distance)."""
+    from figure_helpers import horizontal_lines, lines, saved_figures
+    from neurocoach.report.seed000_figures import robot_figures
+
+    out, results = tiny_run
+    assert results["figures"] == ["robot_by_state.png", "robot_precision_by_distance.png",
+                                  "coaching_by_distance.png"]
+    for name in results["figures"]:
+        assert (out / name).stat().st_size > 1000
+    figures = saved_figures(monkeypatch)
+    robot_figures(results["by_state"], results["robot"], results["coaching"],
+                  results["seed_reported"], tmp_path, who="Jaco in MuJoCo")
+    reported = {r["state"]: r for r in SEED_REPORTED["robot"]["by_state"]}
+    (table_v,) = [y for _, label, y in lines(figures["robot_by_state.png"])
+                  if "Table V" in label]
+    assert table_v.tolist() == [reported[s]["robot_success"] for s in (0, 20, 35)]
+    fig7 = horizontal_lines(figures["robot_precision_by_distance.png"])
+    assert [(i, y) for i, _, y in fig7] == [(0, SEED_REPORTED["robot"]["within_6in_text"]),
+                                            (1, SEED_REPORTED["robot"]["within_6in_text"])]
+    seed_vi = SEED_REPORTED["coaching"]["by_distance"]
+    drawn = [y.tolist() for _, label, y in lines(figures["coaching_by_distance.png"])]
+    assert [seed_vi[d]["robot_within_6in"] for d in ("4", "5", "6", "7")] in drawn
+    assert [seed_vi[d]["human_within_6in"] for d in ("4", "5", "6", "7")] in drawn
+
+
 def test_children_are_coached_by_the_jaco_and_by_a_human(tiny_run):
     """Table VI: one child, 36 states, 2 throws per session in each condition; the
     human-coached column is the closed loop's (same children, boxes and streams)."""

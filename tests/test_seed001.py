@@ -117,7 +117,10 @@ def test_bad_input_is_refused():
         QLearningConfig(alpha=0.0)
 
 
-def test_seed001_json_has_what_the_issue_asks_for(tmp_path):
+def test_seed001_json_has_what_the_issue_asks_for(tmp_path, monkeypatch):
+    from figure_helpers import saved_figures, vertical_lines
+
+    figures = saved_figures(monkeypatch)
     config = s1.Seed001Config(runs=60, selection_worlds=40, simulate=False)
     results = s1.run(tmp_path, config, rng_seed=4)
     on_disk = json.loads((tmp_path / s1.RESULTS_FILENAME).read_text())
@@ -153,6 +156,15 @@ def test_seed001_json_has_what_the_issue_asks_for(tmp_path):
             assert lo <= r["median_steps"] <= hi
             assert sum(r["committed_basket_counts"]) + r["uncommitted_runs"] == 60
         assert (tmp_path / on_disk["replay"]["figures"][p]["file"]).stat().st_size > 1000
+    # issue 25 item 5: every learner's found share and steps beside the seed's 92 % / 75 %
+    assert on_disk["figures"] == [s1.LEARNER_FIGURE]
+    assert (tmp_path / s1.LEARNER_FIGURE).stat().st_size > 1000
+    drawn = figures[s1.LEARNER_FIGURE]
+    assert sorted((i, x) for i, _, x in vertical_lines(drawn)) == [
+        (0, 0.92), (1, 70.0), (2, 0.75), (3, 100.0)]  # P1 share, steps; P2 share, steps
+    bars = [patch.get_width() for patch in drawn.axes[0].patches]
+    assert bars == [on_disk["replay"]["participants"]["P1"]["learners"][n]["success_share"]
+                    for n in s1.LEARNERS]
     assert results["rng_seed"] == 4
     (tmp_path / "again").mkdir()
     again = s1.run(tmp_path / "again", config, rng_seed=4)

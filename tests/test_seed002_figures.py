@@ -47,3 +47,34 @@ def test_eeg_figure_is_written_with_every_series(tmp_path):
 def test_no_eeg_rows_writes_no_figure(tmp_path):
     eeg_fig(tmp_path / "eeg_accuracy.png", [])
     assert not (tmp_path / "eeg_accuracy.png").exists()
+
+
+def _run(algo, stage, seed_index=0):
+    episodes = np.arange(1, 201)
+    return {"spec": {"algo": algo, "stage": stage, "condition": "default:0.1",
+                     "eeg_model": None, "seed_index": seed_index},
+            "train_episodes": [[50 * e, -50.0 + 0.1 * e, 0.0] for e in episodes],
+            "evals": [{"episodes": 10 * k, "train_success": 0.1 * k, "test_success": 0.1 * k}
+                      for k in range(1, 6)]}
+
+
+def test_figs_3_to_5_draw_the_seed_s_reported_levels_beside_ours(tmp_path, monkeypatch):
+    """Issue 25 item 5: each panel carries the plateau or success level the seed's text
+    gives for it (Fig. 3: PPO -50/-30/-50, DDPG+HER -10/-14/-44; Figs. 4-5: DDPG+HER's)."""
+    from figure_helpers import horizontal_lines, saved_figures
+    from neurocoach.experiments.seed002.reported import SEED002_REPORTED
+    from neurocoach.report.seed002_figures import write_all
+
+    figures = saved_figures(monkeypatch)
+    results = [_run(a, st) for a in ("ppo", "ddpg_her", "tqc_her") for st in (1, 2, 3)]
+    write_all(tmp_path, results, [], [], SEED002_REPORTED)
+    fig3 = horizontal_lines(figures["fig3_rewards.png"])
+    # panels row by stage, column by algorithm (ppo, ddpg_her, tqc_her)
+    assert {(i, y) for i, _, y in fig3} == {(0, -50), (1, -10), (3, -30), (4, -14), (6, -50),
+                                            (7, -44)}  # tqc_her is not the seed's: no line
+    assert all(label.startswith("seed 002") for _, label, _ in fig3)
+    train = horizontal_lines(figures["fig4_train_success.png"])
+    test = horizontal_lines(figures["fig5_test_success.png"])
+    assert [(i, y) for i, _, y in train] == [(0, 0.7), (1, 0.8), (2, 0.2)]
+    assert [(i, y) for i, _, y in test] == [(0, 1.0), (1, 1.0), (2, 0.84)]
+    assert "max" in test[2][1] and "max" not in test[0][1]

@@ -98,9 +98,11 @@ def seed001(
         load_trained_decoder(decoder)  # refuses other channels or rates before any write
     directory = rd.new_run_dir(out, s1.KIND)  # refuses a directory that holds anything
     start = time.perf_counter()
-    with _logs.run_log(directory), _logs.status(
-            console, "seed 001: the replay, then the simulated observers (a minute at small)"):
-        results = s1.run(directory, config, rng_seed)
+    with _logs.run_log(directory), _logs.progress(
+            "[bold]seed 001: the replay, then the simulated observers", console) as progress:
+        task = progress.add_task("steps", total=s1.progress_total(config))
+        results = s1.run(directory, config, rng_seed,
+                         advance=lambda k: progress.advance(task, k))
     elapsed = time.perf_counter() - start
     console.print(learner_table(results, "replay"))
     lines = goal_lines(results, "replay")

@@ -293,8 +293,9 @@ class LearnerRun:
         The channel's balanced accuracy.
     planned_success : dict of int to ndarray of shape (n_runs, n_states)
         For each budget, the planned throw's measured success in each run and state.
-    winning_share : ndarray of shape (max_budget,) or None
-        Share of rows whose trial-``t`` action was a winning action.
+    winning_share : ndarray of shape (n_runs, max_budget) or None
+        Per run of the batch, the share of its states whose trial-``t`` action was a
+        winning action.
     channel : str
         The channel's name (``"binary"``, ``"eeg"``).
     used_share : float
@@ -388,7 +389,7 @@ def run_learners(entries: Sequence[tuple], world, evaluator, *,
         learner = spec.make(world.n_rows, make_reward_model(spec.reward, channel.false_alarm,
                                                             channel.miss))
         rng = keyed_generator(rng_seed, learner_kind, spec.key, index, batch)
-        share = None if winning is None else np.zeros(budgets[-1])
+        share = None if winning is None else np.zeros((n_runs, budgets[-1]))
         record = LearnerRun(spec, float(channel.accuracy), {}, share, channel.name)
         records.append(record)
         item = (learner, rng, _Occurrences(world.n_rows, world.n_actions), channel, record)
@@ -417,7 +418,8 @@ def run_learners(entries: Sequence[tuple], world, evaluator, *,
             elif used.any():
                 learner.update(rows[used], actions[i][used], observed[used], rng)
             if record.winning_share is not None:
-                record.winning_share[t] = winning[state, actions[i]].mean()
+                record.winning_share[:, t] = winning[state, actions[i]].reshape(
+                    n_runs, world.n_states).mean(axis=1)
             if t + 1 in budgets:
                 plan = np.asarray(learner.plan(rng), dtype=np.int64)
                 record.planned_success[t + 1] = np.asarray(
@@ -432,7 +434,7 @@ def run_learners(entries: Sequence[tuple], world, evaluator, *,
             record.planned_success[b] = np.asarray(
                 evaluator(rows, plan), dtype=float).reshape(n_runs, world.n_states)
         if record.winning_share is not None:
-            record.winning_share /= world.n_rows
+            record.winning_share /= world.n_states
     return records
 
 
@@ -442,7 +444,7 @@ class _TrialFeed:
     Draws throw ``t`` of each (row, action) from the world's keyed tapes and decodes it
     through the channel, as the lockstep loop does; refuses a row's trial past
     ``max_trials`` (the largest budget), and adds each trial's winning indicator to
-    ``share[t]`` (the row's trial number), for the Fig. 6 curve.
+    ``share[run, t]`` (the row's run in the batch and trial number), for the Fig. 6 curve.
     """
 
     def __init__(self, world, counter: _Occurrences, channel, max_trials: int,
@@ -462,7 +464,8 @@ class _TrialFeed:
         self.trials_per_row[rows] += 1
         success, error_draw = self.world.outcomes(rows, actions, self.counter.take(rows, actions))
         if self.share is not None:
-            np.add.at(self.share, t, self.winning[rows % self.world.n_states, actions])
+            n_states = self.world.n_states
+            np.add.at(self.share, (rows // n_states, t), self.winning[rows % n_states, actions])
         return self.channel.decode(success, error_draw)
 
 

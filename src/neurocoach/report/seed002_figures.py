@@ -2,10 +2,13 @@
 
 * ``fig3_rewards.png``: training episode return per training step, smoothed over 100
   episodes (the seed's ``w = 100``), one panel per stage and algorithm, one line per seed
-  (the seed's Fig. 3; its lines are MPI workers).
+  (the seed's Fig. 3; its lines are MPI workers); the plateau the seed's text reports for
+  that algorithm and stage as a dashed black line.
 * ``fig4_train_success.png`` / ``fig5_test_success.png``: train and test success per
   evaluation against training episodes, one panel per stage, mean over seeds per
-  algorithm (the seed's Figs. 4 and 5 show DDPG+HER alone).
+  algorithm (the seed's Figs. 4 and 5 show DDPG+HER alone); the DDPG+HER success the
+  seed's text reports for that stage (a level, or at stage 3 a maximum) as a dashed
+  black line.
 * ``table1.csv``: Table I, ours beside the seed's (``seed_*`` columns).
 * ``eeg_accuracy.png``: final test success against the decoder's balanced accuracy: each
   seed a dot, the mean over seeds with its standard error.
@@ -22,7 +25,35 @@ import numpy as np
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["success_spread", "write_all"]
+__all__ = ["reward_reference", "success_reference", "success_spread", "write_all"]
+
+#: How the seed's reference lines are drawn (dashed black, under our curves).
+_REFERENCE = dict(color="k", ls="--", lw=1, zorder=1)
+
+
+def reward_reference(reported: dict[str, Any], algo: str, stage: int) -> float | None:
+    """The mean reward plateau seed 002's text reports for ``algo`` at ``stage`` (Fig. 3).
+
+    None where the text gives none (an algorithm it did not run, DDPG at stage 1).
+    """
+    return reported["fig3_mean_reward"].get(algo, {}).get(f"stage{stage}")
+
+
+def success_reference(reported: dict[str, Any], key: str, stage: int
+                      ) -> tuple[float, str] | None:
+    """DDPG+HER's success at ``stage`` in seed 002's text (Figs. 4-5), and how to read it.
+
+    ``key`` is ``"train_success"`` or ``"test_success"``. Stages 1 and 2 report the level
+    reached (train 0.7 and 0.8, test 1.0); stage 3 reports maxima (train 0.2, test 0.84).
+    """
+    which = "train" if key == "train_success" else "test"
+    values = reported["ddpg_her_success"].get(f"stage{stage}", {})
+    if which in values:
+        return float(values[which]), f"seed 002, DDPG+HER {which}: {values[which]:g}"
+    if f"{which}_max" in values:
+        return (float(values[f"{which}_max"]),
+                f"seed 002, DDPG+HER {which} max: {values[f'{which}_max']:g}")
+    return None
 
 
 def _plt():
@@ -47,8 +78,9 @@ def _plain(results):
     return [r for r in results if r["spec"]["eeg_model"] is None]
 
 
-def fig3_rewards(path: Path, results: list[dict[str, Any]]) -> None:
-    """The seed's Fig. 3: smoothed training reward per step, stage x algorithm."""
+def fig3_rewards(path: Path, results: list[dict[str, Any]], reported: dict[str, Any]) -> None:
+    """The seed's Fig. 3: smoothed training reward per step, stage x algorithm, with the
+    plateau the seed reports (:func:`reward_reference`)."""
     plt = _plt()
     rs = [r for r in _plain(results) if r["spec"]["condition"] == "default:0.1"]
     stages = sorted({r["spec"]["stage"] for r in rs})
@@ -66,16 +98,21 @@ def fig3_rewards(path: Path, results: list[dict[str, Any]]) -> None:
                     e = np.asarray(r["train_episodes"], dtype=float)
                     ax.plot(e[:, 0], _smooth(e[:, 1], 100), lw=1,
                             label=f"seed {r['spec']['seed_index']}")
+            plateau = reward_reference(reported, a, st)
+            if plateau is not None:
+                ax.axhline(plateau, **_REFERENCE, label=f"seed 002: {plateau:g}")
             ax.set_title(f"{a}, stage {st}", fontsize=9)
             ax.set_xlabel("training step")
             if j == 0:
                 ax.set_ylabel("episode reward (w=100)")
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def _success_fig(path: Path, results, key: str, label: str) -> None:
+def _success_fig(path: Path, results, key: str, label: str, reported: dict[str, Any]) -> None:
     plt = _plt()
     rs = [r for r in _plain(results) if r["spec"]["condition"] == "default:0.1"]
     stages = sorted({r["spec"]["stage"] for r in rs})
@@ -95,6 +132,9 @@ def _success_fig(path: Path, results, key: str, label: str) -> None:
                            for c in curves])
             seen = np.isfinite(ys).any(axis=0)  # train success is None before any episode
             ax.plot(x[seen], np.nanmean(ys[:, seen], axis=0), marker=".", lw=1, label=a)
+        reference = success_reference(reported, key, st)
+        if reference is not None:
+            ax.axhline(reference[0], **_REFERENCE, label=reference[1])
         ax.set_ylim(-0.02, 1.02)
         ax.set_title(f"stage {st}", fontsize=9)
         ax.set_xlabel("training episodes")
@@ -203,10 +243,11 @@ def eeg_fig(path: Path, eeg_rows: list[dict[str, Any]]) -> None:
 def write_all(directory: Path, results, rows, eeg_rows, reported) -> list[str]:
     """Write every figure and the Table I CSV into ``directory``; their names."""
     directory = Path(directory)
-    fig3_rewards(directory / "fig3_rewards.png", results)
+    fig3_rewards(directory / "fig3_rewards.png", results, reported)
     _success_fig(directory / "fig4_train_success.png", results, "train_success",
-                 "train success")
-    _success_fig(directory / "fig5_test_success.png", results, "test_success", "test success")
+                 "train success", reported)
+    _success_fig(directory / "fig5_test_success.png", results, "test_success", "test success",
+                 reported)
     table1_csv(directory / "table1.csv", rows, reported)
     eeg_fig(directory / "eeg_accuracy.png", eeg_rows)
     return sorted(p.name for p in directory.iterdir() if p.suffix in (".png", ".csv"))

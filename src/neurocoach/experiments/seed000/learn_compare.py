@@ -110,7 +110,7 @@ from neurocoach.learn.throw_actions import (
     state_distance_m,
     success_rates,
 )
-from neurocoach.report.learn_figures import save_fig6
+from neurocoach.report.learn_figures import save_fig6, save_oracle_ratio
 from neurocoach.store import run_dir as rd
 from neurocoach.store import run_store
 from neurocoach.world.ring_throw import N_STATES
@@ -122,6 +122,7 @@ PERFORMERS = ("robot", "expert")
 KIND = "learn-compare"
 RESULTS_FILENAME = "compare.json"
 FIGURE_FILENAME = "fig6_winning_action.png"
+RATIO_FIGURE_FILENAME = "oracle_ratio.png"
 #: An action is "winning" when its evaluated success is within this of the best grid action's.
 WINNING_MARGIN = 0.02
 
@@ -610,13 +611,12 @@ def _collect(batches: list[list]) -> dict[tuple[str, float], dict]:
         for record in batch:
             entry = out.setdefault((record.spec.name, record.channel, record.accuracy),
                                    {"spec": record.spec, "planned": {}, "share": [],
-                                    "weights": [], "used": []})
+                                    "used": []})
             entry["used"].append(record.used_share)
             for b, planned in record.planned_success.items():
                 entry["planned"].setdefault(b, []).append(planned)
             if record.winning_share is not None:
                 entry["share"].append(record.winning_share)
-                entry["weights"].append(len(next(iter(record.planned_success.values()))))
     for entry in out.values():
         entry["planned"] = {b: np.concatenate(v) for b, v in entry["planned"].items()}
     return out
@@ -648,12 +648,22 @@ def _rows(collected: dict, oracle_success: np.ndarray) -> list[dict]:
 
 
 def _fig6(collected: dict) -> dict:
-    out: dict[str, dict] = {}
+    """Fig. 6's curves: per learner and channel, the share of winning actions at each trial.
+
+    ``curves`` are the means over runs (each run's share over its states), ``se`` their
+    standard errors over runs (ddof 1; the run is the unit of replication: a deep
+    learner's states share one agent), ``runs`` the number of runs.
+    """
+    out: dict[str, dict] = {"curves": {}, "se": {}, "runs": {}}
     for (name, channel, acc), entry in collected.items():
         if entry["share"]:
-            curve = np.average(np.stack(entry["share"]), axis=0, weights=entry["weights"])
-            out.setdefault(name, {})[str(acc) if channel == "binary" else channel] = (
-                curve.tolist())
+            per_run = np.concatenate(entry["share"])  # (n_runs, max_budget)
+            key = str(acc) if channel == "binary" else channel
+            se = (per_run.std(axis=0, ddof=1) / np.sqrt(len(per_run)) if len(per_run) > 1
+                  else np.full(per_run.shape[1], np.nan))
+            out["curves"].setdefault(name, {})[key] = per_run.mean(axis=0).tolist()
+            out["se"].setdefault(name, {})[key] = se.tolist()
+            out["runs"].setdefault(name, {})[key] = int(len(per_run))
     return out
 
 
@@ -878,7 +888,7 @@ def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints:
                  "best_action_success": tables.evaluate.max(axis=1).tolist(),
                  "mean_action_success": tables.evaluate.mean(axis=1).tolist(),
                  "teaching_best_success": tables.teach.max(axis=1).tolist()},
-        "fig6": {"winning_margin": WINNING_MARGIN, "curves": fig6},
+        "fig6": {"winning_margin": WINNING_MARGIN, **fig6},
         "channels": _channels(config, eeg),
         "deep": _deep_settings(config, specs),
         "timing_s": timing,
@@ -887,7 +897,8 @@ def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints:
         "versions": rd.versions(),
         "seed_reported": SEED_REPORTED,
     }
-    figure = save_fig6(fig6, directory / FIGURE_FILENAME)
-    results["figures"] = [figure.name] if figure else []
+    figures = (save_fig6(fig6, directory / FIGURE_FILENAME),
+               save_oracle_ratio(results, directory / RATIO_FIGURE_FILENAME))
+    results["figures"] = [f.name for f in figures if f is not None]
     return results
 

@@ -26,6 +26,9 @@ What runs
    ``n_fk_configs`` random postures within limits; MuJoCo's flight against the
    ring-throw world's ballistic solver on the same release states (the throws whose
    ball touched nothing before descending through the ring height).
+6. **Figures** (``figures`` of ``robot.json``), each with seed 000's values beside ours:
+   ``robot_by_state.png`` (Table V), ``robot_precision_by_distance.png`` (Fig. 7) and
+   ``coaching_by_distance.png`` (Table VI), the closed loop's figures drawn for the Jaco.
 
 Sizes: ``small`` teaches with the closed loop's small preset (4 experts, 20 throws per
 session) and throws 20 times in each of the 36 states (about a minute on this 2-core
@@ -62,6 +65,7 @@ from neurocoach.people.throwers import (
     ROBOT_EXECUTION_NOISE_FRACTION,
     ROBOT_EXECUTION_NOISE_RAD,
 )
+from neurocoach.report.seed000_figures import robot_figures
 from neurocoach.robot import jaco_scene as js
 from neurocoach.robot.jaco import JOINT_LIMITS_RAD, throw_to_joints
 from neurocoach.store import run_dir as rd
@@ -400,6 +404,8 @@ def run(
                                       "text's 78 % in the box, 81 % within 6 in; Fig. 7 "
                                       "is drawn without its values in the text"},
         }
+        results["figures"] = robot_figures(rows, robot, coaching, results["seed_reported"],
+                                           run_dir, who="Jaco in MuJoCo")
         rd.write_json_exclusive(run_dir / RESULTS_FILENAME, results)
         store.set_status(run_id, "complete")
     return results

@@ -31,8 +31,10 @@ counted to commitment (the budget for a run that never commits). Intervals: Wils
 shares, binomial order statistics for medians.
 
 :func:`run` writes ``seed001.json`` (``replay``, ``simulation``, ``rng_seed``,
-``config``, ``versions``, ``seed_reported``) and the Q-value figures (the seed's
-Figs. 4-5, for both paths) into a fresh directory, after everything is computed.
+``config``, ``versions``, ``seed_reported``, ``figures``), the Q-value figures (the seed's
+Figs. 4-5, for both paths) and ``learners.png`` (every learner's found share and steps
+beside the seed's Q-learning numbers) into a fresh directory, after everything is
+computed.
 """
 
 from __future__ import annotations
@@ -74,7 +76,7 @@ from neurocoach.learn.basket_learners import (
     run_target_posterior,
 )
 from neurocoach.learn.basket_worlds import select_by_worlds
-from neurocoach.report.seed001_figures import q_value_figure
+from neurocoach.report.seed001_figures import learner_figure, q_value_figure
 from neurocoach.store.run_dir import versions, write_json_exclusive
 
 logger = logging.getLogger(__name__)
@@ -105,6 +107,7 @@ __all__ = [
 
 KIND = "seed001"
 RESULTS_FILENAME = "seed001.json"
+LEARNER_FIGURE = "learners.png"
 SIZES = ("small", "paper")
 PARTICIPANTS = ("P1", "P2")
 #: Grids of Dirichlet row concentrations (pseudo-ERPs per action row) for the adaptive
@@ -439,7 +442,8 @@ def _select(calibration: np.ndarray, config: Seed001Config, seed: np.random.Seed
 
 def _run_learners(decoder_factory: Callable[[int, np.random.Generator], Callable],
                   calibration: np.ndarray, chosen0: int, n_runs: int, config: Seed001Config,
-                  key: tuple[int, ...], rng_seed: int) -> tuple[dict, dict]:
+                  key: tuple[int, ...], rng_seed: int, advance: Callable[[int], None]
+                  ) -> tuple[dict, dict]:
     """Every learner on one participant; learner ``j`` draws from ``key + (j,)``."""
     learners, outcomes = {}, {}
     for j, name in enumerate(LEARNERS):
@@ -450,6 +454,7 @@ def _run_learners(decoder_factory: Callable[[int, np.random.Generator], Callable
         learners[name] = _summary(outcome, chosen0, config.budget)
         if hasattr(decode, "reused"):
             learners[name]["pool_reshuffles"] = int(decode.reused)
+        advance(1)
     return learners, outcomes
 
 
@@ -467,6 +472,7 @@ def _goal(learners: dict, new: str, participant: str) -> dict:
 
 
 def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
+                       advance: Callable[[int], None] | None = None,
                        ) -> tuple[dict, dict[str, LearnerOutcome]]:
     """Replay every learner on one participant's transfer table.
 
@@ -478,6 +484,9 @@ def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
         Root seed; learner ``j`` of participant ``i`` draws from
         ``SeedSequence(rng_seed, spawn_key=(1, i, j))``, the selection worlds from
         ``(4, 0, i)``.
+    advance : callable, optional
+        Progress: ``advance(1)`` after each learner and after the selection
+        (:func:`progress_total` counts them).
 
     Returns
     -------
@@ -491,10 +500,12 @@ def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
     calibration = calibration_confusion(participant)
     chosen0 = SEED001_CHOSEN_BASKET[participant] - 1
     i = PARTICIPANTS.index(participant)
+    advance = advance or (lambda k: None)
     learners, outcomes = _run_learners(lambda n, rng: decode, calibration, chosen0,
-                                       config.runs, config, (1, i), rng_seed)
+                                       config.runs, config, (1, i), rng_seed, advance)
     selection = _select(calibration, config,
                         keyed_seed_sequence(rng_seed, 4, 0, i))
+    advance(1)
     for name, r in learners.items():
         logger.info("replay %s %s: found %.3f", participant, name, r["success_share"])
     return {"chosen_basket": chosen0 + 1,
@@ -508,6 +519,7 @@ def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
 
 
 def simulation_participant(participant: str, config: Seed001Config, rng_seed: int,
+                           advance: Callable[[int], None] | None = None,
                            ) -> tuple[dict, dict[str, LearnerOutcome], TrainedDecoder]:
     """The whole pipeline on one simulated observer, then every learner on its pool.
 
@@ -518,9 +530,11 @@ def simulation_participant(participant: str, config: Seed001Config, rng_seed: in
     spawn_key=(3, i, j))``; the selection worlds from ``(4, 1, i)``.
 
     Returns the summary, the learners' outcomes and the decoder used (trained here,
-    or loaded from ``config.decoder_path``).
+    or loaded from ``config.decoder_path``). ``advance(k)``, where given, reports
+    progress in the units of :func:`progress_total`.
     """
     _participant(participant)
+    advance = advance or (lambda k: None)
     i = PARTICIPANTS.index(participant)
     given = (None if config.decoder_path is None
              else load_trained_decoder(config.decoder_path))
@@ -530,13 +544,15 @@ def simulation_participant(participant: str, config: Seed001Config, rng_seed: in
                                chosen_basket=target,
                                calibration_trials=config.sim_calibration_trials,
                                transfer_trials=config.sim_transfer_trials, decoder=given)
+    advance(SIMULATION_STEPS)
     chosen0 = sim["chosen_basket"] - 1
     pools = sim["pools"]
     learners, outcomes = _run_learners(lambda n, rng: PoolDecoder(pools, n, rng),
                                        sim["confusion"], chosen0, config.sim_runs, config,
-                                       (3, i), rng_seed)
+                                       (3, i), rng_seed, advance)
     selection = _select(sim["confusion"], config,
                         keyed_seed_sequence(rng_seed, 4, 1, i))
+    advance(1)
     summary = {k: v for k, v in sim.items() if k not in ("pools", "decoder")}
     summary["confusion"] = np.asarray(sim["confusion"]).tolist()
     summary["transfer_confusion"] = np.asarray(sim["transfer_confusion"]).tolist()
@@ -546,12 +562,28 @@ def simulation_participant(participant: str, config: Seed001Config, rng_seed: in
     return summary, outcomes, sim["decoder"]
 
 
-def run(run_dir: Path, config: Seed001Config, rng_seed: int) -> dict:
+#: Progress units the simulated observer's EEG, decoder and pools count for (about the
+#: time of this many learners, measured at the small size).
+SIMULATION_STEPS = 10
+
+
+def progress_total(config: Seed001Config) -> int:
+    """The progress units of :func:`run`: per participant each learner and the selection,
+    on the replay and (with ``simulate``) on the simulated observer, whose EEG counts
+    :data:`SIMULATION_STEPS`."""
+    per_path = len(LEARNERS) + 1
+    return len(config.participants) * (
+        per_path + (per_path + SIMULATION_STEPS if config.simulate else 0))
+
+
+def run(run_dir: Path, config: Seed001Config, rng_seed: int, *,
+        advance: Callable[[int], None] | None = None) -> dict:
     """Run the replay and the simulation, write ``seed001.json`` and the figures.
 
     ``run_dir`` must exist (see :func:`neurocoach.store.run_dir.new_run_dir`).
     Everything is computed before anything is written; the figures come next and the
-    JSON last and whole, so a failure leaves no results file.
+    JSON last and whole, so a failure leaves no results file. ``advance(k)``, where given,
+    reports progress in the units of :func:`progress_total`.
     """
     run_dir = Path(run_dir)
     rng_seed = check_int("rng_seed", rng_seed, min_value=0)
@@ -560,13 +592,14 @@ def run(run_dir: Path, config: Seed001Config, rng_seed: int) -> dict:
                          "overwritten.")
     replay, replay_q, sim, sim_q, decoders = {}, {}, {}, {}, {}
     for p in config.participants:
-        summary, outcomes = replay_participant(p, config, rng_seed)
+        summary, outcomes = replay_participant(p, config, rng_seed, advance)
         summary["calibration_confusion"] = calibration_confusion(p).tolist()
         summary["transfer_confusion"] = transfer_confusion(p).tolist()
         replay[p] = summary
         replay_q[p] = outcomes["q_learning"]
         if config.simulate:
-            sim[p], outcomes, decoders[p] = simulation_participant(p, config, rng_seed)
+            sim[p], outcomes, decoders[p] = simulation_participant(p, config, rng_seed,
+                                                                   advance)
             sim_q[p] = outcomes["q_learning"]
     figures, sim_figures = {}, {}
     for p in config.participants:
@@ -600,5 +633,7 @@ def run(run_dir: Path, config: Seed001Config, rng_seed: int) -> dict:
         "versions": versions(),
         "seed_reported": SEED_REPORTED,
     }
+    results["figures"] = [name for name in (learner_figure(run_dir / LEARNER_FIGURE, results),)
+                          if name is not None]
     write_json_exclusive(run_dir / RESULTS_FILENAME, results)
     return results

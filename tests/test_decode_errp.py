@@ -71,7 +71,10 @@ def test_bnci_layout_through_the_errp_benchmark(tmp_path, observer):
     scipy.io.savemat(data / "Subject01_s1.mat", {"run": runs})
     out = tmp_path / "out"
     out.mkdir()
-    result = run_benchmark(BenchmarkConfig("errp", data=str(data)), out, rng_seed=0)
+    totals, done = [], []
+    result = run_benchmark(BenchmarkConfig("errp", data=str(data)), out, rng_seed=0,
+                           advance=done.append, on_total=totals.append)
+    assert totals == [sum(done)] == [3 + 1]  # three candidates, then the permutations
     assert result["paradigm"] == "errp" and result["n_subjects"] == 1
     assert result["class_counts"]["error"] > result["class_counts"]["correct"] >= 10
     assert result["cv"]["n_splits"] == 10

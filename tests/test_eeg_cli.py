@@ -59,8 +59,10 @@ def test_seed001_benchmark_tables_on_a_small_dataset(tmp_path, monkeypatch):
                   "edf")
     out = tmp_path / "bench"
     out.mkdir()
+    totals, done = [], []
     result = bench.run_benchmark(bench.BenchmarkConfig("seed001", data=str(data)), out,
-                                 rng_seed=1)
+                                 rng_seed=1, advance=done.append, on_total=totals.append)
+    assert totals == [sum(done)] == [2 * 2 * 6 + 1]  # the bar's total is what it counts
     assert result["n_trials"] == 100 and result["n_subjects"] == 2
     assert (out / "seed001_topographies.png").stat().st_size > 1000
     conf = result["tables"]["confusion"]
@@ -95,6 +97,13 @@ def test_decode_benchmark_seed000_on_a_written_dataset(tmp_path, monkeypatch):
     for module in (decoders, bench):
         monkeypatch.setattr(module, "SVM_GRID", grid)
     monkeypatch.setattr(bench, "N_PERMUTATIONS", {"small": 2, "paper": 2})
+    real_run, progress = bench.run_benchmark, {"total": [], "done": []}
+
+    def counted(*args, advance, on_total, **kwargs):  # what the command's bar is told
+        return real_run(*args, **kwargs, on_total=lambda n: progress["total"].append(n),
+                        advance=lambda k: (progress["done"].append(k), advance(k)))
+
+    monkeypatch.setattr(bench, "run_benchmark", counted)
     data = tmp_path / "data"
     res = runner.invoke(data_app, ["--paradigm", "seed000", "--subjects", "2", "--sessions",
                                    "1", "--trials", "14", "--format", "edf", "--out",
@@ -104,6 +113,7 @@ def test_decode_benchmark_seed000_on_a_written_dataset(tmp_path, monkeypatch):
     res = runner.invoke(decode_app, ["--paradigm", "seed000", "--data", str(data), "--out",
                                      str(out), "--seed", "3"])
     assert res.exit_code == 0, res.output
+    assert progress["total"] == [sum(progress["done"])] == [4 * (6 + 2 + 1) + 3 + 1]
     assert "svm_rbf (seed's)" in res.output and "96.15%" in res.output
     # issue 25 item 4: readable at 80 columns, nothing cut, the features named in captions
     table_lines = [line for line in res.output.splitlines() if line[:1] in "┏┃┡│└"]

@@ -104,10 +104,11 @@ def benchmark(
     folder = new_run_dir(out, f"decode-{paradigm}")
     try:
         with as_options(options), _logs.run_log(folder), _logs.progress(
-                "[bold]decode benchmark (steps; no total known)", console) as progress:
-            task = progress.add_task("steps", total=None)
+                "[bold]decode benchmark (evaluations)", console) as progress:
+            task = progress.add_task("evaluations", total=None)  # known once data is read
             result = run_benchmark(config, folder, rng_seed=rng_seed,
-                                   advance=lambda k: progress.advance(task, k))
+                                   advance=lambda k: progress.advance(task, k),
+                                   on_total=lambda n: progress.update(task, total=n))
     except InputError:  # a damaged dataset is found while reading it: leave nothing
         log = folder / _logs.LOG_FILENAME
         if made and all(p == log for p in folder.iterdir()):

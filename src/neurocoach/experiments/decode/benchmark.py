@@ -144,8 +144,13 @@ def _errp_band_effect() -> dict:
 
 
 def _run_seed000(recordings, size: str, rng: np.random.Generator, out: Path,
-                 advance: Callable[[int], None]) -> dict:
+                 advance: Callable[[int], None], on_total: Callable[[int], None]) -> dict:
     from sklearn.pipeline import Pipeline
+
+    n_grid = sum(len(axes["C"]) * len(axes["sigma" if kernel == "rbf" else "degree"])
+                 for kernel, axes in SVM_GRID.items())
+    # 2 detectors x 2 features x (6 classifiers, the grid, the nested search); ours; perm.
+    on_total(4 * (6 + n_grid + 1) + 3 + 1)
 
     trials, errp, subj, sess = _seed000_data(recordings)
     X_erd, y_erd = det.erd_epochs(trials)
@@ -280,11 +285,15 @@ def _candidate_bipolar(X: np.ndarray, chans: list[str]) -> np.ndarray | None:
 
 
 def _run_seed001(recordings, size: str, rng: np.random.Generator, out: Path,
-                 advance: Callable[[int], None], rng_seed: int, snr_curve: bool) -> dict:
+                 advance: Callable[[int], None], on_total: Callable[[int], None],
+                 rng_seed: int, snr_curve: bool) -> dict:
     from sklearn.pipeline import Pipeline
 
     X_all, X_bip, y, subj, chans, t0, fs = _seed001_epochs(recordings)
     X_cand = _candidate_bipolar(X_all, chans)
+    # per participant 2 tasks x the candidates (5, and the ANOVA choice); perm; SNR curve
+    on_total(np.unique(subj).size * 2 * (5 + (X_cand is not None)) + 1
+             + (len(_SNRS) if snr_curve else 0))
     t_start = time.perf_counter()
     tws = TimeWindowSamples(fs, t0).fit(X_bip)
     F = tws.transform(X_bip)
@@ -348,7 +357,7 @@ def _run_seed001(recordings, size: str, rng: np.random.Generator, out: Path,
             for name, r in zip(SEED001_CLASS_NAMES, mat, strict=True):
                 w.writerow([label, name] + [f"{v:.4f}" for v in r])
     figures = _seed001_figures(out, recordings, confusion)
-    snr = _snr_curve(rng_seed, size) if snr_curve else None
+    snr = _snr_curve(rng_seed, size, advance) if snr_curve else None
     if snr is not None:
         decode_figures.accuracy_vs_snr(out, snr)
     return {
@@ -361,7 +370,7 @@ def _run_seed001(recordings, size: str, rng: np.random.Generator, out: Path,
     }
 
 
-def _snr_curve(rng_seed: int, size: str) -> list[dict]:
+def _snr_curve(rng_seed: int, size: str, advance: Callable[[int], None]) -> list[dict]:
     """Binary error-vs-correct accuracy of shrinkage LDA against the simulator's SNR."""
     runs = 2 if size == "small" else 6
     out = []
@@ -376,6 +385,7 @@ def _snr_curve(rng_seed: int, size: str) -> list[dict]:
         out.append({"snr": snr, "accuracy": res.accuracy,
                     "balanced_accuracy": res.balanced_accuracy, "auc": res.auc,
                     "ci95_balanced_accuracy": list(res.ci95_balanced_accuracy)})
+        advance(1)
     return out
 
 
@@ -401,26 +411,28 @@ def _seed001_figures(out: Path, recordings, confusion: dict) -> list[str]:
 # ---------------------------------------------------------------------------------------
 
 
-def _errp(recordings, config, rng, out, advance, rng_seed):
-    return run_errp(recordings, config.size, rng, out, advance), {
+def _errp(recordings, config, rng, out, advance, on_total, rng_seed):
+    return run_errp(recordings, config.size, rng, out, advance, on_total), {
         "scheme": "stratified k-fold per subject", "n_splits": N_SPLITS,
         "also": "leave-one-subject-out for xDAWN+TS+LR"}
 
 
-def _seed000(recordings, config, rng, out, advance, rng_seed):
-    return _run_seed000(recordings, config.size, rng, out, advance), {
+def _seed000(recordings, config, rng, out, advance, on_total, rng_seed):
+    return _run_seed000(recordings, config.size, rng, out, advance, on_total), {
         "scheme": "stratified k-fold", "n_splits": 5, "also": "leave-one-subject-out for ours"}
 
 
-def _seed001(recordings, config, rng, out, advance, rng_seed):
+def _seed001(recordings, config, rng, out, advance, on_total, rng_seed):
     snr_curve = config.snr_curve and config.data is None
-    return _run_seed001(recordings, config.size, rng, out, advance, rng_seed, snr_curve), {
+    return _run_seed001(recordings, config.size, rng, out, advance, on_total, rng_seed,
+                        snr_curve), {
         "scheme": "stratified k-fold per participant", "n_splits": 10,
         "also": "leave-one-subject-out for xDAWN+TS+LR"}
 
 
-#: Paradigm -> its protocol: (recordings, config, rng, run_dir, advance, rng_seed) ->
-#: (the body of ``benchmark.json``, its ``cv`` entry).
+#: Paradigm -> its protocol: (recordings, config, rng, run_dir, advance, on_total,
+#: rng_seed) -> (the body of ``benchmark.json``, its ``cv`` entry); ``on_total`` is called
+#: once, when the protocol knows how many evaluations it will make.
 _PROTOCOLS = {"seed000": _seed000, "seed001": _seed001, "errp": _errp}
 
 
@@ -472,7 +484,8 @@ PRESETS: dict[str, dict[str, Any]] = {"small": {}, "paper": {}}
 
 
 def run_benchmark(config: BenchmarkConfig, run_dir: Path, *, rng_seed: int = 0,
-                  advance: Callable[[int], None] | None = None) -> dict:
+                  advance: Callable[[int], None] | None = None,
+                  on_total: Callable[[int], None] | None = None) -> dict:
     """Run a seed's decoding protocol and write ``benchmark.json``, CSVs and figures.
 
     Parameters
@@ -482,8 +495,9 @@ def run_benchmark(config: BenchmarkConfig, run_dir: Path, *, rng_seed: int = 0,
         An existing empty directory (:func:`~neurocoach.store.run_dir.new_run_dir`).
     rng_seed : int
         Seeds the simulation, the fold shuffles and the permutations.
-    advance : callable, optional
-        Called with the number of finished evaluations (progress bars).
+    advance, on_total : callable, optional
+        Progress: ``on_total(n)`` once the data is read and the number of evaluations
+        known, ``advance(k)`` as ``k`` of them finish.
 
     Returns
     -------
@@ -492,6 +506,7 @@ def run_benchmark(config: BenchmarkConfig, run_dir: Path, *, rng_seed: int = 0,
     """
     rng_seed = check_int("rng_seed", rng_seed, min_value=0)
     advance = advance or (lambda k: None)
+    on_total = on_total or (lambda n: None)
     paradigm, size, data, out = config.paradigm, config.size, config.data, Path(run_dir)
     described = config.dataset
     if data is not None:
@@ -509,7 +524,8 @@ def run_benchmark(config: BenchmarkConfig, run_dir: Path, *, rng_seed: int = 0,
     rng = np.random.default_rng(rng_seed)
     t0 = time.perf_counter()
     with threadpool_limits(limits=1, user_api="blas"):  # many small fits: 1 thread is faster
-        body, cv = _PROTOCOLS[paradigm](recordings, config, rng, out, advance, rng_seed)
+        body, cv = _PROTOCOLS[paradigm](recordings, config, rng, out, advance, on_total,
+                                        rng_seed)
     extra = {}
     for name in ("pyriemann", "mne-bids", "skops", "edfio", "pybv", "pyxdf"):
         try:

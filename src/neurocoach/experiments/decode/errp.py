@@ -237,7 +237,8 @@ def _xdawn(n_eeg: int, sfreq: float):
 
 
 def run_errp(recordings, size: str, rng: np.random.Generator, out: Path,
-             advance: Callable[[int], None]) -> dict:
+             advance: Callable[[int], None],
+             on_total: Callable[[int], None] = lambda n: None) -> dict:
     """Evaluate the binary decoders on ``recordings``; write CSV and figure to ``out``.
 
     Returns the body of ``benchmark.json`` (``n_trials``, ``n_subjects``, ``tables``,
@@ -249,6 +250,7 @@ def run_errp(recordings, size: str, rng: np.random.Generator, out: Path,
     subjects = np.unique(subj)
     for s in subjects:
         _check_classes(y[subj == s], f"subject {s}")
+    on_total(subjects.size * len(_candidates(names, n_eeg, proxies, sfreq)) + 1)
     rows = []
     for p, s in enumerate(subjects):
         m = subj == s

@@ -113,6 +113,30 @@ def test_baselines_ddpg_explores_in_training_but_not_at_test():
     venv.close()
 
 
+@pytest.mark.parametrize("target_update", ["cycle", "step"])
+def test_the_targets_move_once_per_cycle_as_baselines_does(target_update):
+    """Issue 23 item 1: Baselines HER moves the targets by polyak 0.95 once per cycle of 40
+    updates; SB3 after each update. One cycle of ``train`` is counted, and its targets are
+    checked against the formula: target' = 0.95 target + 0.05 live (after the cycle)."""
+    import torch as th
+
+    venv = make_vec_env(1, "default:0.1", 2, seed=0)
+    settings = dict(cfg.algorithm_settings("ddpg_her", "paper"), net_arch=[16, 16],
+                    target_update=target_update)
+    model = build_model("BaselinesDDPG", settings, venv, seed=0, total_timesteps=1000, her=True)
+    assert model.target_update == target_update
+    model.learn(total_timesteps=160)  # the first cycle's rollout fills the buffer
+    before = model.n_target_updates
+    target0 = [p.detach().clone() for p in model.actor_target.parameters()]
+    model.train(gradient_steps=40, batch_size=32)
+    assert model.n_target_updates - before == (1 if target_update == "cycle" else 40)
+    if target_update == "cycle":
+        for old, live, new in zip(target0, model.actor.parameters(),
+                                  model.actor_target.parameters()):
+            assert th.allclose(new, 0.95 * old + 0.05 * live, atol=1e-6)
+    venv.close()
+
+
 def test_relabelled_rewards_keep_the_steps_penalties():
     """HER's virtual rewards come from compute_reward with the stored step info."""
     venv = make_vec_env(1, "default:0.1", 1, seed=0)

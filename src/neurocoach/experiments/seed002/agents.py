@@ -32,14 +32,18 @@ from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
 import neurocoach.world  # noqa: F401  (registers the environments)
-from neurocoach._validate import InputError, check_fraction
+from neurocoach._validate import InputError, check_fraction, check_option
 from neurocoach.bci.eeg_reward import DecodedOutcomeReward
 from neurocoach.experiments.seed002.config import env_kwargs
 from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["BaselinesDDPG", "baselines_exploration", "her_kwargs", "make_vec_env"]
+__all__ = ["BaselinesDDPG", "TARGET_UPDATES", "baselines_exploration", "her_kwargs",
+           "make_vec_env"]
+
+#: When :class:`BaselinesDDPG` updates its target networks.
+TARGET_UPDATES = ("cycle", "step")
 
 def baselines_exploration(actions: np.ndarray, rng: np.random.Generator, random_eps: float,
                           noise_eps: float) -> np.ndarray:
@@ -85,13 +89,21 @@ class BaselinesDDPG(DDPG):
         Targets are clipped to ``[-clip_return, 0]``; None: no clipping.
     explore_seed : int, optional
         Seed of the exploration's own random stream.
+    target_update : {"cycle", "step"}
+        When the target networks move towards the live ones by ``tau``: ``"cycle"``
+        (Baselines HER's ``ddpg.py``: ``update_target_net()`` once per cycle, after its
+        ``n_batches`` updates, i.e. once per :meth:`train` call) or ``"step"`` (SB3's
+        DDPG: after every gradient step). ``n_target_updates`` counts them.
     **kwargs
         Passed to ``stable_baselines3.DDPG``.
     """
 
     def __init__(self, *args, random_eps: float = 0.3, noise_eps: float = 0.2,
                  action_l2: float = 1.0, clip_return: float | None = None,
-                 explore_seed: int | None = None, **kwargs) -> None:
+                 explore_seed: int | None = None, target_update: str = "cycle",
+                 **kwargs) -> None:
+        self.target_update = check_option("target_update", target_update, TARGET_UPDATES)
+        self.n_target_updates = 0
         self.random_eps = float(random_eps)
         self.noise_eps = float(noise_eps)
         self.action_l2 = float(action_l2)
@@ -136,6 +148,7 @@ class BaselinesDDPG(DDPG):
 
     def _update_targets(self) -> None:
         """Polyak-average the target networks towards the live ones (``tau``)."""
+        self.n_target_updates += 1
         polyak_update(self.critic.parameters(), self.critic_target.parameters(), self.tau)
         polyak_update(self.actor.parameters(), self.actor_target.parameters(), self.tau)
         polyak_update(self.critic_batch_norm_stats, self.critic_batch_norm_stats_target, 1.0)
@@ -160,7 +173,10 @@ class BaselinesDDPG(DDPG):
                 self.actor.optimizer.zero_grad()
                 actor_loss.backward()
                 self.actor.optimizer.step()
-                self._update_targets()
+                if self.target_update == "step":
+                    self._update_targets()
+        if self.target_update == "cycle" and actor_losses:
+            self._update_targets()  # once, after the cycle's updates (Baselines HER)
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         if actor_losses:
             self.logger.record("train/actor_loss", float(np.mean(actor_losses)))

@@ -23,7 +23,9 @@ Derived values
 --------------
 * ``gamma`` of DDPG(+HER) is Baselines' ``1 - 1 / T`` with ``T`` the episode length
   (80 actions here, so 0.9875); ``clip_return`` is ``1 / (1 - gamma)`` (80).
-* ``tau`` is ``1 - polyak`` (Baselines keeps ``polyak`` of the old target weights).
+* ``tau`` is ``1 - polyak`` (Baselines keeps ``polyak`` of the old target weights), applied
+  once per cycle (``target_update = "cycle"``), as Baselines does, not after each of the
+  cycle's 40 updates.
 * Baselines runs ``rollout_batch_size = 2`` episodes per cycle and then ``n_batches = 40``
   updates: here two environments step together (``n_envs = 2``) and 40 gradient steps
   follow every 80 steps of both (160 transitions, one full-length episode each).
@@ -82,6 +84,8 @@ _BASELINES_DDPG: dict[str, tuple[Any, str]] = {
     "batch_size": (256, _BL_HER + " batch_size (per MPI worker)"),
     "buffer_size": (1_000_000, _BL_HER + " buffer_size (capped at the run's steps)"),
     "tau": (0.05, _BL_HER + " polyak 0.95 (tau = 1 - polyak)"),
+    "target_update": ("cycle", _BL_HER + " ddpg.py: update_target_net() once per cycle, "
+                      "after the n_batches updates (not after each)"),
     "net_arch": ([256, 256, 256], _BL_HER + " layers 3, hidden 256"),
     "gamma": (_GAMMA_HER, _BL_PREP + " gamma = 1 - 1/T, T = 80 actions"),
     "n_envs": (2, _BL_HER + " rollout_batch_size 2"),

@@ -60,6 +60,7 @@ def _ddpg(s: dict[str, Any], off: dict[str, Any], demo: bool = False) -> dict[st
     return {"random_eps": float(s["random_eps"]), "noise_eps": float(s["noise_eps"]),
             "action_l2": float(s["action_l2"]),
             "clip_return": (1.0 / (1.0 - gamma)) if s["clip_return"] else None,
+            "target_update": str(s["target_update"]),
             "policy_kwargs": {"net_arch": list(s["net_arch"])}, **extra, **off}
 
 

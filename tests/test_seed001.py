@@ -122,7 +122,9 @@ def test_seed001_json_has_what_the_issue_asks_for(tmp_path, monkeypatch):
 
     figures = saved_figures(monkeypatch)
     config = s1.Seed001Config(runs=60, selection_worlds=40, simulate=False)
-    results = s1.run(tmp_path, config, rng_seed=4)
+    done = []
+    results = s1.run(tmp_path, config, rng_seed=4, advance=done.append)
+    assert sum(done) == s1.progress_total(config)  # the bar ends at its total
     on_disk = json.loads((tmp_path / s1.RESULTS_FILENAME).read_text())
     for key in ("replay", "simulation", "rng_seed", "config", "versions", "seed_reported"):
         assert key in on_disk

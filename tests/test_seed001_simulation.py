@@ -109,7 +109,9 @@ def test_simulation_path_writes_what_the_issue_asks_for(tmp_path):
     config = s1.Seed001Config(runs=20, sim_runs=12, sim_calibration_trials=2,
                               sim_transfer_trials=1, selection_worlds=10,
                               participants=("P2",))
-    s1.run(tmp_path, config, rng_seed=1)
+    done = []
+    s1.run(tmp_path, config, rng_seed=1, advance=done.append)
+    assert sum(done) == s1.progress_total(config)  # the bar ends at its total
     results = json.loads((tmp_path / s1.RESULTS_FILENAME).read_text())
     sim = results["simulation"]
     assert sim["built"] is True and list(sim["participants"]) == ["P2"]

@@ -485,8 +485,8 @@ def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
         ``SeedSequence(rng_seed, spawn_key=(1, i, j))``, the selection worlds from
         ``(4, 0, i)``.
     advance : callable, optional
-        Progress: ``advance(1)`` after each learner and after the selection
-        (:func:`progress_total` counts them).
+        Progress: ``advance(1)`` after each learner, ``advance(SELECTION_STEPS)`` after
+        the selection (:func:`progress_total` counts them).
 
     Returns
     -------
@@ -505,7 +505,7 @@ def replay_participant(participant: str, config: Seed001Config, rng_seed: int,
                                        config.runs, config, (1, i), rng_seed, advance)
     selection = _select(calibration, config,
                         keyed_seed_sequence(rng_seed, 4, 0, i))
-    advance(1)
+    advance(SELECTION_STEPS)
     for name, r in learners.items():
         logger.info("replay %s %s: found %.3f", participant, name, r["success_share"])
     return {"chosen_basket": chosen0 + 1,
@@ -552,7 +552,7 @@ def simulation_participant(participant: str, config: Seed001Config, rng_seed: in
                                        (3, i), rng_seed, advance)
     selection = _select(sim["confusion"], config,
                         keyed_seed_sequence(rng_seed, 4, 1, i))
-    advance(1)
+    advance(SELECTION_STEPS)
     summary = {k: v for k, v in sim.items() if k not in ("pools", "decoder")}
     summary["confusion"] = np.asarray(sim["confusion"]).tolist()
     summary["transfer_confusion"] = np.asarray(sim["transfer_confusion"]).tolist()
@@ -562,16 +562,19 @@ def simulation_participant(participant: str, config: Seed001Config, rng_seed: in
     return summary, outcomes, sim["decoder"]
 
 
-#: Progress units the simulated observer's EEG, decoder and pools count for (about the
-#: time of this many learners, measured at the small size).
-SIMULATION_STEPS = 10
+#: Progress units of the adaptive learner's selection and of the simulated observer's
+#: EEG, decoder and pools, against one per learner: their times over a learner's mean at
+#: the small size (2 cores, 2026-12-24: a learner 0.05-3.6 s, mean about 0.5 s; the
+#: selection 2.5-8.9 s; the simulated observer 15-17 s; 76 s in all).
+SELECTION_STEPS = 10
+SIMULATION_STEPS = 30
 
 
 def progress_total(config: Seed001Config) -> int:
-    """The progress units of :func:`run`: per participant each learner and the selection,
-    on the replay and (with ``simulate``) on the simulated observer, whose EEG counts
-    :data:`SIMULATION_STEPS`."""
-    per_path = len(LEARNERS) + 1
+    """The progress units of :func:`run`: per participant each learner (one each) and the
+    selection (:data:`SELECTION_STEPS`), on the replay and (with ``simulate``) on the
+    simulated observer, whose EEG counts :data:`SIMULATION_STEPS`."""
+    per_path = len(LEARNERS) + SELECTION_STEPS
     return len(config.participants) * (
         per_path + (per_path + SIMULATION_STEPS if config.simulate else 0))
 

@@ -29,7 +29,11 @@ from xdf_files import marker_stream, numeric_stream, write_xdf
 
 @pytest.fixture(scope="module")
 def seed000_recs():
-    return simulate_dataset("seed000", 2, 0, n_sessions=1, trials_per_session=6)
+    done = []
+    recs = simulate_dataset("seed000", 2, 0, n_sessions=1, trials_per_session=6,
+                            advance=done.append)
+    assert sum(done) == len(recs) == 2  # data simulate's bar: one step per recording
+    return recs
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +43,10 @@ def seed001_recs():
 
 @pytest.mark.parametrize("fmt", FORMATS)
 def test_seed000_round_trip_through_every_format(tmp_path, seed000_recs, fmt):
-    written = write_dataset(seed000_recs, tmp_path, fmt, rng_seed=0)
+    done = []
+    written = write_dataset(seed000_recs, tmp_path, fmt, rng_seed=0, advance=done.append)
     assert len(written) == 2 and all(p.exists() for p in written)
+    assert sum(done) == 2  # data simulate's bar: one step per file
     paradigm, back = read_dataset(tmp_path)
     assert paradigm == "seed000" and [r.subject for r in back] == ["01", "02"]
     for a, b in zip(seed000_recs, back, strict=True):

@@ -72,10 +72,14 @@ def simulate(
 
     check_fits_in_memory(paradigm, n_sub, n_ses, n_tr, n_runs)  # before --out is made
     folder = new_run_dir(out, "dataset")
-    with _logs.run_log(folder), _logs.status(console, "simulating and writing the recordings"):
+    with _logs.run_log(folder), _logs.progress(
+            "[bold]data simulate (recordings)", console) as progress:
+        task = progress.add_task("recordings", total=2 * n_sub * n_ses)
         recs = simulate_dataset(paradigm, n_sub, rng_seed, n_sessions=n_ses,
-                                trials_per_session=n_tr, runs_per_session=n_runs, snr=scale)
-        files = write_dataset(recs, folder, format, rng_seed=rng_seed)
+                                trials_per_session=n_tr, runs_per_session=n_runs, snr=scale,
+                                advance=lambda k: progress.advance(task, k))
+        files = write_dataset(recs, folder, format, rng_seed=rng_seed,
+                              advance=lambda k: progress.advance(task, k))
     typer.echo(f"wrote {len(files)} {format} recordings of {n_sub} subjects "
                f"({paradigm}) to {folder}")
 

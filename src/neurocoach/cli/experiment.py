@@ -99,7 +99,7 @@ def seed001(
     directory = rd.new_run_dir(out, s1.KIND)  # refuses a directory that holds anything
     start = time.perf_counter()
     with _logs.run_log(directory), _logs.progress(
-            "[bold]seed 001: the replay, then the simulated observers", console) as progress:
+            "[bold]seed 001 (replay, simulation)", console) as progress:
         task = progress.add_task("steps", total=s1.progress_total(config))
         results = s1.run(directory, config, rng_seed,
                          advance=lambda k: progress.advance(task, k))

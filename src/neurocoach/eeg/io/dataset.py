@@ -25,6 +25,7 @@ import json
 import logging
 import os
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -129,6 +130,7 @@ def check_fits_in_memory(paradigm: str, n_subjects: int, n_sessions: int,
 def simulate_dataset(
     paradigm: str, n_subjects: int, rng_seed: int = 0, *, n_sessions: int = 2,
     trials_per_session: int = 50, runs_per_session: int = 2, snr: float = 1.0,
+    advance: Callable[[int], None] | None = None,
 ) -> list[Recording]:
     """Simulate subjects and sessions of a paradigm.
 
@@ -146,6 +148,8 @@ def simulate_dataset(
         so subject 1 is the same whatever ``n_subjects``.
     snr : float
         The simulator's task-signal knob.
+    advance : callable, optional
+        Progress: ``advance(1)`` after each recording (``n_subjects * n_sessions``).
 
     Returns
     -------
@@ -194,6 +198,8 @@ def simulate_dataset(
                 raw = simulate_seed001(rng, params, runs_per_session)
             raw.set_meas_date(_meas_date(s, k))
             out.append(Recording(f"{s:02d}", f"{k:02d}", raw, paradigm, params))
+            if advance is not None:
+                advance(1)
     return out
 
 
@@ -210,7 +216,8 @@ def _jsonable(value: object) -> object:
 
 
 def write_dataset(recordings: list[Recording], out: str | Path, fmt: str, *,
-                  rng_seed: int | None = None) -> list[Path]:
+                  rng_seed: int | None = None,
+                  advance: Callable[[int], None] | None = None) -> list[Path]:
     """Write recordings as files; refuses to overwrite anything.
 
     Parameters
@@ -224,6 +231,8 @@ def write_dataset(recordings: list[Recording], out: str | Path, fmt: str, *,
         File format.
     rng_seed : int, optional
         Recorded in :data:`DATASET_FILE`.
+    advance : callable, optional
+        Progress: ``advance(1)`` after each recording's file.
 
     Returns
     -------
@@ -247,6 +256,7 @@ def write_dataset(recordings: list[Recording], out: str | Path, fmt: str, *,
     paradigm = recordings[0].paradigm or "eeg"
     task = re.sub(r"[^A-Za-z0-9]", "", paradigm)
     written = []
+    advance = advance or (lambda k: None)
     for rec in recordings:
         if fmt == "bids":
             import mne_bids
@@ -256,6 +266,7 @@ def write_dataset(recordings: list[Recording], out: str | Path, fmt: str, *,
             mne_bids.write_raw_bids(rec.raw, bids_path, format="BrainVision",
                                     allow_preload=True, overwrite=False, verbose=False)
             written.append(bids_path.copy().update(suffix="eeg", extension=".vhdr").fpath)
+            advance(1)
             continue
         folder = out / f"sub-{rec.subject}" / f"ses-{rec.session}" / "eeg"
         folder.mkdir(parents=True, exist_ok=True)
@@ -267,6 +278,7 @@ def write_dataset(recordings: list[Recording], out: str | Path, fmt: str, *,
         else:
             rec.raw.export(path, fmt=fmt, overwrite=False, verbose="error")
         written.append(path)
+        advance(1)
     if fmt == "bids":
         (out / ".bidsignore").write_text(DATASET_FILE + "\n")
     description = {

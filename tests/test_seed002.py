@@ -137,6 +137,32 @@ def test_the_targets_move_once_per_cycle_as_baselines_does(target_update):
     venv.close()
 
 
+def test_n_envs_scales_the_batch_as_the_seed_s_mpi_workers_and_seed_scale_is_its_budget():
+    """Issue 23 item 2: 24 environments are the seed's 12 workers x 2 rollouts: 40 updates
+    of 3,072 transitions a cycle; seed-scale is 80 epochs x 50 cycles of them."""
+    her = cfg.algorithm_settings("ddpg_her", "paper", n_envs=24)
+    assert (her["n_envs"], her["batch_size"], her["learning_starts"]) == (24, 3072, 1920)
+    assert (her["train_freq"], her["gradient_steps"]) == (80, 40)  # a cycle: as Baselines
+    assert cfg.algorithm_settings("ddpg_her", "paper")["batch_size"] == 256  # 2 envs
+    assert cfg.algorithm_settings("ppo", "paper", n_envs=24)["batch_size"] == 2048 * 24 // 32
+    assert cfg.algorithm_settings("tqc_her", "paper", n_envs=8)["batch_size"] == \
+        cfg.algorithm_settings("tqc_her", "paper")["batch_size"]  # not Baselines': n_envs only
+    scale = s2.Seed002Config.preset("seed-scale")
+    assert scale.total_timesteps == 80 * 50 * 24 * 80 and scale.n_envs == 24
+    assert (scale.algorithms, scale.stages, scale.eeg, scale.subproc) == (("ddpg_her",), (3,),
+                                                                         False, True)
+    assert len(scale.table_conditions) == 8 and scale.n_seeds == 3
+    with pytest.raises(InputError, match="n_envs"):
+        s2.Seed002Config.preset("small", n_envs=0)
+    venv = make_vec_env(1, "default:0.1", 4, seed=0)
+    settings = dict(cfg.algorithm_settings("ddpg_her", "paper", n_envs=4), net_arch=[16, 16])
+    model = build_model("BaselinesDDPG", settings, venv, seed=0, total_timesteps=2000, her=True)
+    assert (model.n_envs, model.batch_size, model.learning_starts) == (4, 512, 320)
+    model.learn(total_timesteps=640)  # two cycles of 4 episodes: one trains (the first fills)
+    assert model._n_updates == 40 and model.n_target_updates == 1
+    venv.close()
+
+
 def test_relabelled_rewards_keep_the_steps_penalties():
     """HER's virtual rewards come from compute_reward with the stored step info."""
     venv = make_vec_env(1, "default:0.1", 1, seed=0)
@@ -310,6 +336,12 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     run_result = json.loads((out / "runs" / row["per_seed"][0]["run_id"] / "result.json")
                             .read_text())
     assert final["final_base"] == run_result["seeds"]["final_base"]
+    # issue 23 item 1: each run records the code it was trained with, each row its runs'
+    from neurocoach import __version__
+
+    assert run_result["code"]["neurocoach"] == __version__
+    assert row["code_versions"] == [s2._code_label(run_result["code"])]
+    assert s2._code_label(None) == "not recorded"
     assert final["n_episodes"] == 10
     assert row["oracle_success_same_episodes"] == final["oracle_success"] == 1.0  # a reach
     assert row["fraction_of_oracle"] == row["test_success_mean"]

@@ -34,7 +34,8 @@ console = Console()
 #: Library parameter -> option (the errors of the study's config name the option).
 _OPTIONS = {"size": "--size", "algorithms": "--algos", "stages": "--stages",
             "conditions": "--conditions", "n_seeds": "--n-seeds", "total_timesteps": "--steps",
-            "eeg_accuracies": "--eeg-accuracies", "condition": "--conditions"}
+            "eeg_accuracies": "--eeg-accuracies", "condition": "--conditions",
+            "n_envs": "--n-envs"}
 
 
 def _split(name: str, text: str | None) -> list[str] | None:
@@ -59,7 +60,9 @@ def _parse_accuracy(text: str) -> float:
 
 def seed002(
     size: str = typer.Option("small", help="small (minutes on 2 cores; see docs/"
-                             "precision_ball.md) or paper (250k steps per run)."),
+                             "precision_ball.md), paper (250k steps per run) or seed-scale "
+                             "(the seed's 12 workers x 2 rollouts x 80 epochs: 7.68 M steps "
+                             "per run, 24 environments; DDPG+HER at stage 3)."),
     seed: str = typer.Option("0", help="Random seed of the study (a non-negative integer)."),
     out: Optional[Path] = typer.Option(
         None, help="New run directory (default: runs/seed002-<time>); never overwritten."),
@@ -74,11 +77,17 @@ def seed002(
     n_seeds: Optional[str] = typer.Option(None, help="Seeds per run (default 1 small, 3 paper)."),
     steps: Optional[str] = typer.Option(None, help="Training steps per run (default 2000 "
                                         "small, 250000 paper)."),
-    eeg: bool = typer.Option(True, help="Train the EEG-reward runs (PPO at stage 1)."),
+    eeg: Optional[bool] = typer.Option(
+        None, "--eeg/--no-eeg", help="Train the EEG-reward runs (PPO at stage 1; default: "
+        "yes, but not at seed-scale)."),
     eeg_accuracies: Optional[str] = typer.Option(
         None, help="Comma-separated decoder balanced accuracies in (0.5, 1] (default "
                    "1.0,0.8,0.6 small; 1.0,0.95,0.9,0.8,0.7 paper)."),
     gif: bool = typer.Option(True, help="Render policy.gif (MuJoCo EGL)."),
+    n_envs: Optional[str] = typer.Option(
+        None, "--n-envs", help="Environments per run (in subprocesses at paper and "
+        "seed-scale), the batch scaled as the seed's MPI workers: DDPG(+HER) 128 x N "
+        "transitions per update (default: 2; seed-scale 24)."),
 ) -> None:
     """Train seed 002's PPO, DDPG, DDPG+HER and our SAC/TQC+HER; write seed002.json."""
     from neurocoach.experiments.seed002 import study as s2
@@ -106,7 +115,9 @@ def seed002(
                     "--steps", steps, min_value=200, max_value=100_000_000),
                 eeg_accuracies=None if eeg_accuracies is None else [
                     _parse_accuracy(t) for t in _split("--eeg-accuracies", eeg_accuracies)],
-                eeg=eeg, gif=gif)
+                eeg=eeg, gif=gif,
+                n_envs=None if n_envs is None else parse_int("--n-envs", n_envs,
+                                                             min_value=1, max_value=256))
         if not s2.plan_runs(config):
             raise InputError("the chosen --algos, --stages and --conditions leave no run.")
         directory = rd.new_run_dir(out, s2.KIND, resumable=True)

@@ -137,3 +137,30 @@ def versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             out[name] = "not installed"
     return out
+
+
+def code_version() -> dict[str, Any]:
+    """The code a result was measured with: neurocoach's version and, when it runs from a
+    git checkout, the commit and whether the tree held uncommitted changes.
+
+    ``git_commit`` and ``git_dirty`` are None outside a checkout (an installed wheel) or
+    without git; nothing is ever written.
+    """
+    import subprocess
+
+    from neurocoach import __version__
+
+    out: dict[str, Any] = {"neurocoach": __version__, "git_commit": None, "git_dirty": None}
+    here = Path(__file__).resolve().parent
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                                text=True, timeout=10)
+        if commit.returncode != 0:
+            return out
+        status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                                cwd=here, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return out
+    out["git_commit"] = commit.stdout.strip() or None
+    out["git_dirty"] = bool(status.stdout.strip()) if status.returncode == 0 else None
+    return out

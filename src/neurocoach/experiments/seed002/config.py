@@ -42,7 +42,7 @@ from typing import Any
 from neurocoach._validate import InputError
 
 __all__ = ["ALGORITHMS", "ALGORITHM_NAMES", "EEG_ALGORITHMS", "HER_ALGORITHMS", "SIZES",
-           "SMALL_OVERRIDES", "STUDY", "algorithm_settings"]
+           "SMALL_OVERRIDES", "STUDY", "algorithm_settings", "scaled_to_envs"]
 
 _BL_HER = "OpenAI Baselines baselines/her/experiment/config.py DEFAULT_PARAMS"
 _BL_PREP = "OpenAI Baselines her/experiment/config.py prepare_params/configure_ddpg"
@@ -269,6 +269,19 @@ SIZES: dict[str, dict[str, Any]] = {
         "eeg_stage": 1, "eeg_algorithm": "ppo",
         "eeg_accuracies": [1.0, 0.95, 0.9, 0.8, 0.7], "eeg_models": ["raw", "surrogate"],
     },
+    # the seed's own data budget: Baselines HER on 12 MPI workers x 2 rollouts, 80 epochs
+    # of 50 cycles (80 x 50 x 24 episodes x 80 steps = 7.68 M steps a run), evaluated
+    # and checkpointed once an epoch (96,000 steps; 20 test episodes as paper's, where
+    # Baselines ran 10 per worker); DDPG+HER at stage 3, Table I
+    "seed-scale": {
+        "total_timesteps": 7_680_000, "n_seeds": 3, "stages": [3],
+        "algorithms": ["ddpg_her"],
+        "table_conditions": STUDY["table_conditions"][0],
+        "eval_freq": 96_000, "n_eval_episodes": 20, "n_final_episodes": 100,
+        "checkpoint_freq": 96_000, "anchor_episodes": 100, "n_envs": 24,
+        "eeg_stage": 1, "eeg_algorithm": "ppo",
+        "eeg_accuracies": [1.0], "eeg_models": ["raw"], "eeg": False,
+    },
     "small": {
         "total_timesteps": 2_000, "n_seeds": 1, "stages": [1, 3],
         "algorithms": ["ppo", "ddpg", "ddpg_her", "ddpg_her_demo", "sac_her", "tqc_her"],
@@ -281,11 +294,46 @@ SIZES: dict[str, dict[str, Any]] = {
 }
 
 
-def algorithm_settings(name: str, size: str = "paper") -> dict[str, Any]:
-    """Return algorithm ``name``'s setting values (no sources) at ``size``."""
+#: Algorithms whose settings are Baselines' (HER's DDPG, ppo2): ``n_envs`` scales their
+#: batch as Baselines' MPI workers did (:func:`scaled_to_envs`).
+_BASELINES_CLASSES = ("BaselinesDDPG", "DemoDDPG", "PPO")
+
+
+def scaled_to_envs(name: str, values: dict[str, Any], n_envs: int) -> dict[str, Any]:
+    """Algorithm ``name``'s settings with ``n_envs`` environments, scaled as the seed's MPI.
+
+    Baselines HER runs ``rollout_batch_size = 2`` episodes per MPI worker and cycle, then
+    ``n_batches = 40`` updates on ``batch_size = 256`` transitions per worker, the
+    workers' gradients averaged: with ``n_envs`` environments (``n_envs / 2`` workers) a
+    cycle is one episode per environment (``train_freq`` stays 80 steps per
+    environment), then 40 updates on ``128 * n_envs`` transitions (the seed's 12 workers:
+    24 environments, 3,072), and training starts after the first cycle (``80 * n_envs``
+    steps). Baselines' ppo2 keeps ``nminibatches = 32`` per update whatever the workers:
+    the minibatch is ``n_steps * n_envs / 32``. Other algorithms (rl-zoo's SAC and TQC,
+    ours) only get ``n_envs``.
+    """
+    values = dict(values, n_envs=int(n_envs))
+    cls = ALGORITHMS[name]["class"]
+    if cls in ("BaselinesDDPG", "DemoDDPG"):
+        values["batch_size"] = 128 * int(n_envs)
+        values["learning_starts"] = int(values["train_freq"]) * int(n_envs)
+    elif cls == "PPO":
+        values["batch_size"] = max(1, int(values["n_steps"]) * int(n_envs) // 32)
+    return values
+
+
+def algorithm_settings(name: str, size: str = "paper", n_envs: int | None = None
+                       ) -> dict[str, Any]:
+    """Return algorithm ``name``'s setting values (no sources) at ``size``.
+
+    ``n_envs``, where given, replaces each algorithm's own number of environments, with
+    the batch scaled as the seed's MPI workers did (:func:`scaled_to_envs`).
+    """
     values = {k: v[0] for k, v in ALGORITHMS[name]["settings"].items()}
     if size == "small":
         values.update(SMALL_OVERRIDES.get(name, {}))
+    if n_envs is not None:
+        values = scaled_to_envs(name, values, n_envs)
     return values
 
 

@@ -69,7 +69,7 @@ from neurocoach.experiments.seed002.runs import (
     evaluate_success,
     run_seeds,
 )
-from neurocoach.store.run_dir import write_json_exclusive
+from neurocoach.store.run_dir import code_version, write_json_exclusive
 from neurocoach.store.sealed import seal_files
 from neurocoach.world.precision_ball.env import OBSERVATION_SLICES, PrecisionBallEnv
 from neurocoach.world.precision_ball.oracle import strike_plan, textbook_size
@@ -438,6 +438,7 @@ def train_shot_run(spec, run_dir: Path, settings: dict[str, Any], rng_seed: int,
         "resumed_from": None, "demonstrations": demos, "pretrain": fit,
         "seeds": {"model": model_seed, "demo": demo_seed, "eval_base": eval_base,
                   "final_base": final_base},
+        "code": code_version(),
     }
     write_json_exclusive(run_dir / RESULT_FILE, result)
     logger.info("%s: final test success %.2f", spec.run_id, result["final_test_success"])

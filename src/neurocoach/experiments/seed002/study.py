@@ -55,8 +55,10 @@ One per algorithm, stage and condition (and EEG decoder): ``test_success_mean`` 
 over seeds x ``n_final_episodes`` final test episodes: 100 at paper, 10 at small),
 ``test_success_max`` (max over seeds of the curve's max after convergence),
 ``test_success_mean_after_convergence`` (mean over seeds; the seed's Table I "mean"),
-``episodes_to_converge`` (mean over seeds), ``timesteps`` (per run), ``seeds``, and
-``per_seed``; ``oracle_success_same_episodes``, the physics oracle replayed on the
+``episodes_to_converge`` (mean over seeds), ``timesteps`` (per run), ``seeds``,
+``code_versions`` (the code its runs were trained with: ``<version>+<commit>``, a study
+resumed across versions may mix them) and ``per_seed`` (each with its run's ``code``);
+``oracle_success_same_episodes``, the physics oracle replayed on the
 row's own final test episodes (``oracle_final_episodes``), and ``fraction_of_oracle``,
 the row's mean over it: a paired ratio, where the ``anchors`` are measured on other
 starts. ``curves`` holds every run's train and test success per evaluation;
@@ -99,7 +101,7 @@ __all__ = ["KIND", "PLAN_FILENAME", "RESULTS_FILENAME", "SIZES", "Seed002Config"
 KIND = "seed002"
 RESULTS_FILENAME = "seed002.json"
 PLAN_FILENAME = "seed002_plan.json"
-SIZES = ("small", "paper")
+SIZES = ("small", "paper", "seed-scale")
 DEFAULT_CONDITION = cfg.STUDY["default_condition"][0]
 _SMALL = cfg.SIZES["small"]
 
@@ -110,7 +112,9 @@ class Seed002Config:
 
     Attributes
     ----------
-    size : {"small", "paper"}
+    size : {"small", "paper", "seed-scale"}
+        ``seed-scale``: the seed's own data budget (12 workers x 2 rollouts x 80 epochs,
+        7.68 M steps a run, 24 environments; DDPG+HER at stage 3 and Table I).
     algorithms : list of str
         Names of :data:`~neurocoach.experiments.seed002.config.ALGORITHMS`.
     stages : list of int
@@ -128,6 +132,11 @@ class Seed002Config:
     eeg_models : list of str
     subproc : bool
         Environments in subprocesses (``SubprocVecEnv``).
+    n_envs : int or None
+        Environments per run, replacing each algorithm's own, with the batch scaled as
+        the seed's MPI workers did
+        (:func:`~neurocoach.experiments.seed002.config.scaled_to_envs`); None: each
+        algorithm's own (2).
     torch_threads : int
         ``torch.set_num_threads`` during the study.
     gif : bool
@@ -152,6 +161,7 @@ class Seed002Config:
     eeg_accuracies: tuple[float, ...] = tuple(_SMALL["eeg_accuracies"])
     eeg_models: tuple[str, ...] = ("raw", "surrogate")
     subproc: bool = False
+    n_envs: int | None = None
     torch_threads: int = 1
     gif: bool = True
 
@@ -165,7 +175,8 @@ class Seed002Config:
 
     @classmethod
     def preset(cls, size: str, **overrides: Any) -> Seed002Config:
-        """The ``small`` or ``paper`` study; ``overrides`` (not None) replace fields."""
+        """The ``small``, ``paper`` or ``seed-scale`` study; ``overrides`` (not None)
+        replace fields."""
         check_option("size", size, SIZES)
         return cls(**{**PRESETS[size], "size": size,
                       **{k: v for k, v in overrides.items() if v is not None}})
@@ -201,6 +212,8 @@ class Seed002Config:
         check_int("checkpoint_freq", self.checkpoint_freq, min_value=1)
         check_int("anchor_episodes", self.anchor_episodes, min_value=0)
         check_int("torch_threads", self.torch_threads, min_value=1, max_value=256)
+        if self.n_envs is not None:
+            check_int("n_envs", self.n_envs, min_value=1, max_value=256)
         check_option("eeg_algorithm", self.eeg_algorithm, cfg.EEG_ALGORITHMS)
         for m in self.eeg_models:
             check_option("eeg_models", m, ("raw", "surrogate"))
@@ -222,10 +235,10 @@ PRESETS: dict[str, dict[str, Any]] = {
            "table_conditions": tuple(p["table_conditions"]),
            "eeg_algorithm": p["eeg_algorithm"], "eeg_stage": p["eeg_stage"],
            "eeg_accuracies": tuple(p["eeg_accuracies"]), "eeg_models": tuple(p["eeg_models"]),
-           "subproc": size == "paper"}
+           "subproc": size != "small", "n_envs": p.get("n_envs"), "eeg": p.get("eeg", True)}
     for size, p in cfg.SIZES.items()
 }
-"""The two sizes of the study (from :data:`~neurocoach.experiments.seed002.config.SIZES`)."""
+"""The study's sizes (from :data:`~neurocoach.experiments.seed002.config.SIZES`)."""
 
 
 def plan_runs(config: Seed002Config) -> list[RunSpec]:
@@ -310,7 +323,20 @@ def _run_summary(result: dict[str, Any], window: int, tol: float) -> dict[str, A
             "final_level": conv["final_level"], "timesteps": result["timesteps"],
             "demonstration_transitions": int((result.get("demonstrations") or {})
                                              .get("transitions", 0)),
-            "train_episodes": len(result["train_episodes"]), "wall_s": result["wall_s"]}
+            "train_episodes": len(result["train_episodes"]), "wall_s": result["wall_s"],
+            # the code the run was trained with (None: a run from before it was recorded)
+            "code": result.get("code")}
+
+
+def _code_label(code: dict[str, Any] | None) -> str:
+    """A run's code as one label: ``0.1.0+<commit>`` (``-dirty`` with uncommitted changes),
+    the version alone outside a checkout, ``not recorded`` for runs from before."""
+    if not code:
+        return "not recorded"
+    label = str(code.get("neurocoach"))
+    if code.get("git_commit"):
+        label += f"+{code['git_commit'][:12]}" + ("-dirty" if code.get("git_dirty") else "")
+    return label
 
 
 def summarize(results: list[dict[str, Any]], window: int = 5,
@@ -339,6 +365,7 @@ def summarize(results: list[dict[str, Any]], window: int = 5,
             "demonstration_transitions": int(np.mean([p["demonstration_transitions"]
                                                       for p in per])),
             "seeds": len(per), "final_test_episodes": int(finals.size),
+            "code_versions": sorted({_code_label(p["code"]) for p in per}),
             "per_seed": per,
         })
     return rows
@@ -514,7 +541,7 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
             a = cfg.ALGORITHMS[spec.algo]
             results.append(train_run(
                 spec, run_dir / "runs" / spec.run_id, algo_class=a["class"], her=a["her"],
-                settings=cfg.algorithm_settings(spec.algo, config.size),
+                settings=cfg.algorithm_settings(spec.algo, config.size, config.n_envs),
                 total_timesteps=config.total_timesteps, rng_seed=rng_seed,
                 eval_freq=config.eval_freq, n_eval_episodes=config.n_eval_episodes,
                 n_final_episodes=config.n_final_episodes,
@@ -550,7 +577,8 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
                                       "settings": {k: {"value": v[0], "source": v[1]}
                                                    for k, v in
                                                    cfg.ALGORITHMS[a]["settings"].items()},
-                                      "effective": cfg.algorithm_settings(a, config.size)}
+                                      "effective": cfg.algorithm_settings(a, config.size,
+                                                                          config.n_envs)}
                                   for a in config.algorithms},
                    "small_overrides": cfg.SMALL_OVERRIDES if config.size == "small" else {},
                    "structure": {k: {"value": v[0], "source": v[1]}

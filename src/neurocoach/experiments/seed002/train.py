@@ -60,7 +60,7 @@ from neurocoach.experiments.seed002.runs import (
     stream_seed,
 )
 from neurocoach.experiments.seed002.shot import train_shot_run
-from neurocoach.store.run_dir import write_json_exclusive
+from neurocoach.store.run_dir import code_version, write_json_exclusive
 from neurocoach.store.sealed import seal_files
 from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
@@ -357,6 +357,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         "demonstrations": state.get("demonstrations"), "pretrain": state.get("pretrain"),
         "seeds": {"model": model_seed, "env": env_seed, "eval_base": eval_base,
                   "final_base": final_base},
+        "code": code_version(),  # what this run was measured with (a study may mix)
     }
     write_json_exclusive(done, result)
     return result

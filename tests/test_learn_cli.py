@@ -12,6 +12,7 @@ from neurocoach._validate import InputError
 from neurocoach.cli.learn import learn_app
 from neurocoach.experiments.seed000 import learn_compare as lc
 from neurocoach.store.run_store import STORE_FILENAME
+from store_helpers import kill_after
 
 
 def tiny_config(**overrides):
@@ -106,38 +107,17 @@ lc.run(sys.argv[1], tiny_config(n_jobs=2), rng_seed=3)
 """
 
 
-def _checkpoints(store) -> int:
-    import sqlite3
-
-    try:
-        db = sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=0.1)
-        try:
-            return db.execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0]
-        finally:
-            db.close()
-    except sqlite3.Error:
-        return -1
-
-
 def test_a_comparison_killed_by_sigkill_resumes_to_the_uninterrupted_results(tiny_run,
                                                                               tmp_path):
     """Issue 25 item 3: killed (with its two workers alive) while the oracle is searched,
     after the tables were committed; ``--resume`` at once is not refused by the workers'
     copy of the lock, and ends with the uninterrupted compare.json."""
-    import signal
-    import time
     from pathlib import Path
 
     run_dir = tmp_path / "killed"
     child = subprocess.Popen([sys.executable, "-c", KILLED_CHILD.format(
         tests=str(Path(__file__).parent)), str(run_dir)])
-    store = run_dir / STORE_FILENAME
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and child.poll() is None and _checkpoints(store) < 1:
-        time.sleep(0.01)
-    assert child.poll() is None, "the comparison ended before it could be killed"
-    child.send_signal(signal.SIGKILL)
-    child.wait()
+    kill_after(child, run_dir / STORE_FILENAME, 1, "comparison", table="checkpoints")
     assert not (run_dir / lc.RESULTS_FILENAME).exists()
     result = CliRunner().invoke(learn_app, ["compare", "--resume", str(run_dir)])
     assert result.exit_code == 0, result.output

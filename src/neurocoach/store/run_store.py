@@ -55,7 +55,7 @@ import numpy as np
 
 from neurocoach import __version__
 from neurocoach._validate import InputError
-from neurocoach.store.run_dir import check_resumable
+from neurocoach.store.run_dir import check_resumable, new_run_dir
 
 logger = logging.getLogger(__name__)
 
@@ -534,3 +534,28 @@ def resume_run(run_dir: Path, kind: str, config_class: type, results_filename: s
         store.close()
         raise
     return store, config, int(stored["rng_seed"]), int(stored["run_id"])
+
+
+def begin_run(run_dir: Path | None, kind: str, config_class: type, results_filename: str, *,
+              resume: bool, config: Any, rng_seed: int) -> tuple[Path, RunStore, Any, int, int]:
+    """A resumable command's start: a new run's store, or a stopped run's for ``--resume``.
+
+    New: ``rng_seed`` is checked, a fresh run directory is made
+    (:func:`~neurocoach.store.run_dir.new_run_dir`; one that holds anything is refused)
+    and a store created with ``(kind, config.to_dict(), rng_seed)``. Resumed: the stored
+    config and seed (:func:`resume_run`; ``config`` and ``rng_seed`` are ignored).
+
+    Returns
+    -------
+    (run_dir, store, config, rng_seed, run_id)
+    """
+    from neurocoach._validate import check_int
+
+    if resume:
+        store, config, rng_seed, run_id = resume_run(Path(run_dir), kind, config_class,
+                                                     results_filename)
+        return Path(run_dir), store, config, rng_seed, run_id
+    rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
+    directory = new_run_dir(run_dir, kind, resumable=True)
+    store = create(directory, (kind, config.to_dict(), rng_seed))
+    return directory, store, config, rng_seed, int(store.run()["run_id"])

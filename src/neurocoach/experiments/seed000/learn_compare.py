@@ -769,18 +769,12 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
         ``oracle``, ``grid``, ``fig6``, ``goal``, ``timing_s``, and apart from ours
         ``rng_seed``, ``config``, ``versions``, ``seed_reported``.
     """
-    if resume:
-        store, config, rng_seed, run_id = run_store.resume_run(
-            Path(run_dir), KIND, CompareConfig, RESULTS_FILENAME)
-        directory = Path(run_dir)
-    else:
-        config = config or CompareConfig.preset("small")
-        if not config.learners:
-            config = dataclasses.replace(config, learners=default_learners())
-        rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
-        directory = rd.new_run_dir(run_dir, KIND, resumable=True)
-        store = run_store.create(directory, (KIND, config.to_dict(), rng_seed))
-        run_id = int(store.run()["run_id"])
+    config = config or CompareConfig.preset("small")
+    if not config.learners:
+        config = dataclasses.replace(config, learners=default_learners())
+    directory, store, config, rng_seed, run_id = run_store.begin_run(
+        run_dir, KIND, CompareConfig, RESULTS_FILENAME, resume=resume, config=config,
+        rng_seed=rng_seed)
     with store:
         results = _compare(directory, config, rng_seed, _Checkpoints(store, run_id),
                            advance or (lambda k: None), on_total)

@@ -243,16 +243,9 @@ def run(
         in ``throughput``.
     """
     advance = advance or (lambda k: None)
-    if resume:
-        store, config, rng_seed, run_id = run_store.resume_run(
-            Path(run_dir), KIND, RobotEvaluateConfig, RESULTS_FILENAME)
-        run_dir = Path(run_dir)
-    else:
-        config = config or RobotEvaluateConfig.preset("small")
-        rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
-        run_dir = rd.new_run_dir(Path(run_dir), KIND)
-        store = run_store.create(run_dir, (KIND, config.to_dict(), rng_seed))
-        run_id = int(store.run()["run_id"])
+    run_dir, store, config, rng_seed, run_id = run_store.begin_run(
+        run_dir, KIND, RobotEvaluateConfig, RESULTS_FILENAME, resume=resume,
+        config=config or RobotEvaluateConfig.preset("small"), rng_seed=rng_seed)
     teach_cfg = config.teaching_config()
     if on_total:
         on_total(N_STATES * teach_cfg.n_experts * teach_cfg.throws_per_session

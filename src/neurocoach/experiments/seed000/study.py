@@ -539,15 +539,9 @@ def run(
     """
     run_dir = Path(run_dir)
     advance = advance or (lambda k: None)
-    if resume:
-        store, config, rng_seed, run_id = run_store.resume_run(
-            run_dir, KIND, Seed000Config, rd.RESULTS_FILENAME)
-    else:
-        config = config or Seed000Config.preset("small")
-        rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
-        run_dir = rd.new_run_dir(run_dir, KIND, resumable=True)
-        store = run_store.create(run_dir, (KIND, config.to_dict(), rng_seed))
-        run_id = int(store.run()["run_id"])
+    run_dir, store, config, rng_seed, run_id = run_store.begin_run(
+        run_dir, KIND, Seed000Config, rd.RESULTS_FILENAME, resume=resume,
+        config=config or Seed000Config.preset("small"), rng_seed=rng_seed)
     if on_total:
         on_total(total_trials(config))
     with store:

@@ -143,6 +143,9 @@ def test_n_envs_scales_the_batch_as_the_seed_s_mpi_workers_and_seed_scale_is_its
     her = cfg.algorithm_settings("ddpg_her", "paper", n_envs=24)
     assert (her["n_envs"], her["batch_size"], her["learning_starts"]) == (24, 3072, 1920)
     assert (her["train_freq"], her["gradient_steps"]) == (80, 40)  # a cycle: as Baselines
+    assert her["buffer_size"] == 12 * 1_000_000  # a buffer per worker, as the seed's
+    small_ppo = cfg.algorithm_settings("ppo", "small")
+    assert cfg.algorithm_settings("ppo", "small", n_envs=small_ppo["n_envs"]) == small_ppo
     assert cfg.algorithm_settings("ddpg_her", "paper")["batch_size"] == 256  # 2 envs
     assert cfg.algorithm_settings("ppo", "paper", n_envs=24)["batch_size"] == 2048 * 24 // 32
     assert cfg.algorithm_settings("tqc_her", "paper", n_envs=8)["batch_size"] == \
@@ -339,13 +342,15 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
     # issue 23 item 1: each run records the code it was trained with, each row its runs'
     from neurocoach import __version__
 
-    assert run_result["code"]["neurocoach"] == __version__
-    assert row["code_versions"] == [s2._code_label(run_result["code"])]
-    assert s2._code_label(None) == "not recorded"
+    (code,) = run_result["code"]  # one start, no resume
+    assert code["neurocoach"] == __version__
+    assert row["code_versions"] == s2._code_labels(run_result["code"])
+    assert s2._code_labels(None) == ["not recorded"]
     assert final["n_episodes"] == 10
     assert row["oracle_success_same_episodes"] == final["oracle_success"] == 1.0  # a reach
     assert row["fraction_of_oracle"] == row["test_success_mean"]
-    assert "of oracle: test success over the oracle's" in " ".join(result.output.split())
+    assert "of oracle: test success over the physics oracle's replayed" in " ".join(
+        result.output.split())
     assert data["seed_reported"]["best"]["test_success_max"] == 0.927
     assert "seed_reported" not in json.dumps(data["results"])
     assert (out / "table1.csv").exists() and (out / "fig5_test_success.png").exists()

@@ -67,8 +67,8 @@ def save_fig6(fig6: dict[str, Any], path: Path, accuracy: float = 0.9) -> Path |
     families = [f for f in FAMILIES if any(learner_family(n) == f for n in curves)]
     n_cols = min(2, len(families))
     n_rows = -(-len(families) // n_cols)
-    fig, axes = plt.subplots(n_rows, n_cols, figsize=(6 * n_cols, 4 * n_rows), sharex=True,
-                             sharey=True, squeeze=False)
+    fig, axes = plt.subplots(n_rows, n_cols, figsize=(6 * n_cols, 4 * n_rows), sharey=True,
+                             squeeze=False)
     colours = plt.get_cmap("tab10").colors
     for ax, family in zip(axes.flat, families):
         names = sorted(n for n in curves if learner_family(n) == family)
@@ -88,10 +88,9 @@ def save_fig6(fig6: dict[str, Any], path: Path, accuracy: float = 0.9) -> Path |
                 ax.fill_between(t, curve - 1.96 * se, curve + 1.96 * se, color=colour,
                                 alpha=0.15, lw=0)
         ax.set_title(family, fontsize=10)
+        ax.set_xlabel("trial per state")
         ax.set_ylim(0, 1)
         ax.legend(fontsize=6.5, loc="upper left", ncol=2 if len(names) > 6 else 1)
-    for ax in axes[-1]:
-        ax.set_xlabel("trial per state")
     for ax in axes[:, 0]:
         ax.set_ylabel("P(chosen action is a winning action)")
     for ax in axes.flat[len(families):]:

@@ -17,6 +17,11 @@ from neurocoach.world.ring_throw import state_description  # noqa: E402
 DISTANCES = ("4", "5", "6", "7")
 
 
+def _value(v: float | None) -> float:
+    """A share to draw: NaN (no bar) where nothing was measured, not a 0 % bar."""
+    return float("nan") if v is None else float(v)
+
+
 def _robot_by_state(rows: list[dict[str, Any]], reported: list[dict[str, Any]], path: Path,
                     robot: str) -> None:
     """Success per state: ours, the experts', and seed 000's Table V robot column.
@@ -26,8 +31,8 @@ def _robot_by_state(rows: list[dict[str, Any]], reported: list[dict[str, Any]], 
     """
     x = np.arange(len(rows))
     fig, ax = plt.subplots(figsize=(13, 4.8))
-    ax.bar(x - 0.2, [r["success_rate"] or 0 for r in rows], 0.4, label=f"{robot} (ours)")
-    ax.bar(x + 0.2, [r["expert_success_rate"] or 0 for r in rows], 0.4,
+    ax.bar(x - 0.2, [_value(r["success_rate"]) for r in rows], 0.4, label=f"{robot} (ours)")
+    ax.bar(x + 0.2, [_value(r["expert_success_rate"]) for r in rows], 0.4,
            label="experts while teaching (ours)")
     seed = {r["state"]: r for r in reported}  # a run may test some states only
     ax.plot(x, [seed[r["state"]]["robot_success"] for r in rows], "k_", markersize=9, mew=2,
@@ -91,10 +96,10 @@ def _coaching(coaching: dict[str, Any], seed: dict[str, Any], path: Path, robot:
     ours = coaching["by_distance_all_bins"]
     x = np.arange(len(DISTANCES))
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.bar(x - 0.2, [ours[d]["robot_within_6in"] or 0 for d in DISTANCES], 0.4,
-           label=f"{robot}-coached (ours)")
-    ax.bar(x + 0.2, [ours[d]["human_within_6in"] or 0 for d in DISTANCES], 0.4,
-           label="human-coached (ours)")
+    ax.bar(x - 0.2, [_value(ours[d]["robot_within_6in"]) for d in DISTANCES], 0.4,
+           label=f"coached by the {robot} (ours)")
+    ax.bar(x + 0.2, [_value(ours[d]["human_within_6in"]) for d in DISTANCES], 0.4,
+           label="coached by a human (ours)")
     ax.plot(x - 0.2, [seed[d]["robot_within_6in"] for d in DISTANCES], "k_", markersize=14,
             label="seed 000 Table VI (reported)")
     ax.plot(x + 0.2, [seed[d]["human_within_6in"] for d in DISTANCES], "k_", markersize=14)

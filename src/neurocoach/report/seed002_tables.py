@@ -15,8 +15,9 @@ __all__ = ["anchors_table", "eeg_table", "results_table"]
 
 _CAPTION = ("runs: seeds x steps; test: final test success, mean over seeds; max: the "
             "best evaluation after convergence; conv.: episodes to converge; of oracle: "
-            "test success over the oracle's on the same test episodes (its value in "
-            "the anchors table); seed: seed 002's Table I max/mean (DDPG+HER, stage 3)")
+            "test success over the physics oracle's replayed on the row's own final test "
+            "episodes (oracle_success_same_episodes in seed002.json); seed: seed 002's "
+            "Table I max/mean (DDPG+HER, stage 3)")
 
 
 def _table(title: str, caption: str) -> Table:
@@ -63,10 +64,10 @@ def results_table(results: dict) -> Table:
 
 def anchors_table(results: dict) -> Table:
     """The success of a random policy, the textbook shot and the oracle, per stage and scene."""
-    table = _table("Anchors: success without learning, on the test episodes",
+    table = _table("Anchors: success without learning, on starts of their own",
                    "textbook: the shot sized by the textbook stopping distance; "
-                   "oracle: that shot refined by a physics search (the yardstick of "
-                   "'of oracle')")
+                   "oracle: that shot refined by a physics search (replayed on each "
+                   "row's final test episodes, it is the yardstick of 'of oracle')")
     for column in ("stage", "condition", "random", "textbook", "oracle"):
         table.add_column(column, no_wrap=True)
     for a in results["anchors"]:

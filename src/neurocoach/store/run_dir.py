@@ -153,6 +153,12 @@ def code_version() -> dict[str, Any]:
     out: dict[str, Any] = {"neurocoach": __version__, "git_commit": None, "git_dirty": None}
     here = Path(__file__).resolve().parent
     try:
+        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=here,
+                             capture_output=True, text=True, timeout=10)
+        # neurocoach's own checkout only (an installed copy may sit in another repository)
+        if top.returncode != 0 or Path(top.stdout.strip()).resolve() / "src" / "neurocoach" \
+                != here.parent:
+            return out
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
                                 text=True, timeout=10)
         if commit.returncode != 0:

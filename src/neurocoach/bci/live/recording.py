@@ -22,7 +22,7 @@ import time
 from importlib.resources import files
 from pathlib import Path
 
-from neurocoach._processes import die_with_parent
+from neurocoach._processes import dies_with_this_process
 from neurocoach._validate import InputError
 
 __all__ = ["XDFRecorder", "load_recording"]
@@ -70,7 +70,7 @@ class XDFRecorder:
         log = open(self.log_path, "a")
         self._process = subprocess.Popen(
             [str(_labrecorder_cli()), str(self.path), *predicates], stdin=subprocess.PIPE,
-            stdout=log, stderr=subprocess.STDOUT, preexec_fn=die_with_parent)
+            stdout=log, stderr=subprocess.STDOUT, preexec_fn=dies_with_this_process())
         log.close()
         end = time.monotonic() + self.timeout_s
         while time.monotonic() < end:

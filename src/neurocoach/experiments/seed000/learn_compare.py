@@ -75,7 +75,7 @@ from typing import Any
 
 import numpy as np
 
-from neurocoach._processes import die_with_parent
+from neurocoach._processes import dies_with_this_process
 from neurocoach._validate import InputError, check_int, check_option
 from neurocoach.bci.eeg_channel import EEGChannel, EEGChannelConfig, build_eeg_channel
 from neurocoach.learn.bandits import UCB1, ThompsonSampling
@@ -453,7 +453,7 @@ def _pool(n_jobs: int) -> ProcessPoolExecutor | None:
     method = "fork" if "fork" in get_all_start_methods() else "spawn"
     # a worker ends with the run: a killed run leaves no worker computing for nobody
     return ProcessPoolExecutor(max_workers=n_jobs, mp_context=get_context(method),
-                               initializer=die_with_parent)
+                               initializer=dies_with_this_process())
 
 
 def _parallel(pool, function, jobs: list[tuple]) -> list:
@@ -591,7 +591,12 @@ def _run_all(context: _Context, space: str, n_runs: int, runs_per_batch: int, po
         if saved is None:
             jobs.append((context, b, runs, space))
         else:
-            results[b] = runs_from_arrays(saved, specs)
+            try:
+                results[b] = runs_from_arrays(saved, specs)
+            except (KeyError, ValueError, TypeError) as err:
+                raise InputError(f"--resume: the stored batch {space}-{b} cannot be read "
+                                 f"({type(err).__name__}: {err}); the run store is damaged "
+                                 "or from another version: start a new run.") from None
             advance(len(runs))
     if jobs:
         done = (map(_run_batch, *zip(*jobs)) if pool is None
@@ -769,9 +774,10 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
         ``oracle``, ``grid``, ``fig6``, ``goal``, ``timing_s``, and apart from ours
         ``rng_seed``, ``config``, ``versions``, ``seed_reported``.
     """
-    config = config or CompareConfig.preset("small")
-    if not config.learners:
-        config = dataclasses.replace(config, learners=default_learners())
+    if not resume:
+        config = config or CompareConfig.preset("small")
+        if not config.learners:
+            config = dataclasses.replace(config, learners=default_learners())
     directory, store, config, rng_seed, run_id = run_store.begin_run(
         run_dir, KIND, CompareConfig, RESULTS_FILENAME, resume=resume, config=config,
         rng_seed=rng_seed)
@@ -813,7 +819,9 @@ def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints:
     """The comparison of :func:`run`, its finished parts kept in ``checkpoints``."""
     specs = learner_specs(config.grid.dims, (2,) * 18)
     groups = {_group(specs[n]) for n in config.learners}
-    junction_runs = config.junction_runs if "junction" in groups else 0
+    # junction learners run on the binary channel only (as _entries makes them)
+    junction_runs = (config.junction_runs if "junction" in groups and "binary" in config.channels
+                     else 0)
     deep_runs = config.deep_runs if "deep" in groups and "binary" in config.channels else 0
     grid_runs = config.n_runs if "grid" in groups else 0
     if on_total:

@@ -92,15 +92,17 @@ class BaselinesDDPG(DDPG):
     target_update : {"cycle", "step"}
         When the target networks move towards the live ones by ``tau``: ``"cycle"``
         (Baselines HER's ``ddpg.py``: ``update_target_net()`` once per cycle, after its
-        ``n_batches`` updates, i.e. once per :meth:`train` call) or ``"step"`` (SB3's
-        DDPG: after every gradient step). ``n_target_updates`` counts them.
+        ``n_batches`` updates, i.e. once per :meth:`train` call; the study's setting) or
+        ``"step"`` (SB3's DDPG: after every gradient step; the default, so that a model
+        saved before the setting existed loads as it was trained). ``n_target_updates``
+        counts them (pre-training's per-step updates included).
     **kwargs
         Passed to ``stable_baselines3.DDPG``.
     """
 
     def __init__(self, *args, random_eps: float = 0.3, noise_eps: float = 0.2,
                  action_l2: float = 1.0, clip_return: float | None = None,
-                 explore_seed: int | None = None, target_update: str = "cycle",
+                 explore_seed: int | None = None, target_update: str = "step",
                  **kwargs) -> None:
         self.target_update = check_option("target_update", target_update, TARGET_UPDATES)
         self.n_target_updates = 0

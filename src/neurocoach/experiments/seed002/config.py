@@ -91,7 +91,8 @@ _BASELINES_DDPG: dict[str, tuple[Any, str]] = {
     "n_envs": (2, _BL_HER + " rollout_batch_size 2"),
     "train_freq": (80, _BL_HER + " one T-step rollout per env per cycle (80 steps x 2 envs)"),
     "gradient_steps": (40, _BL_HER + " n_batches 40"),
-    "learning_starts": (160, _BL_HER + " training starts after the first cycle"),
+    "learning_starts": (160, _BL_HER + " the first cycle (here its actions are uniform, "
+                        "and SB3's first updates follow the second cycle)"),
     "random_eps": (0.3, _BL_HER + " random_eps; seed 002: 30 % random actions in training"),
     "noise_eps": (0.2, _BL_HER + " noise_eps (Gaussian std, fraction of max_u)"),
     "action_l2": (1.0, _BL_HER + " action_l2"),
@@ -294,9 +295,12 @@ SIZES: dict[str, dict[str, Any]] = {
 }
 
 
-#: Algorithms whose settings are Baselines' (HER's DDPG, ppo2): ``n_envs`` scales their
-#: batch as Baselines' MPI workers did (:func:`scaled_to_envs`).
-_BASELINES_CLASSES = ("BaselinesDDPG", "DemoDDPG", "PPO")
+#: What ``n_envs`` scales per Baselines class, in proportion to ``n_envs`` over the
+#: algorithm's own (:func:`scaled_to_envs`).
+_SCALED_WITH_ENVS = {"BaselinesDDPG": ("batch_size", "learning_starts", "buffer_size"),
+                     "DemoDDPG": ("batch_size", "learning_starts", "buffer_size",
+                                  "demo_batch_size"),
+                     "PPO": ("batch_size",)}
 
 
 def scaled_to_envs(name: str, values: dict[str, Any], n_envs: int) -> dict[str, Any]:
@@ -304,21 +308,22 @@ def scaled_to_envs(name: str, values: dict[str, Any], n_envs: int) -> dict[str, 
 
     Baselines HER runs ``rollout_batch_size = 2`` episodes per MPI worker and cycle, then
     ``n_batches = 40`` updates on ``batch_size = 256`` transitions per worker, the
-    workers' gradients averaged: with ``n_envs`` environments (``n_envs / 2`` workers) a
-    cycle is one episode per environment (``train_freq`` stays 80 steps per
-    environment), then 40 updates on ``128 * n_envs`` transitions (the seed's 12 workers:
-    24 environments, 3,072), and training starts after the first cycle (``80 * n_envs``
-    steps). Baselines' ppo2 keeps ``nminibatches = 32`` per update whatever the workers:
-    the minibatch is ``n_steps * n_envs / 32``. Other algorithms (rl-zoo's SAC and TQC,
-    ours) only get ``n_envs``.
+    workers' gradients averaged, each worker with a replay buffer of its own: with
+    ``n_envs`` environments (``n_envs / 2`` workers) a cycle is one episode per
+    environment (``train_freq`` stays 80 steps per environment), then 40 updates on
+    ``128 * n_envs`` transitions (the seed's 12 workers: 24 environments, 3,072), the
+    buffer and the warm-up (``learning_starts``) grow in proportion, as the
+    demonstration batch of ``ddpg_her_demo`` does. Baselines' ppo2 keeps its
+    ``nminibatches`` per update whatever the workers: the minibatch grows in proportion.
+    Everything is scaled from the values at hand (the ``small`` overrides included), by
+    ``n_envs`` over the algorithm's own. Other algorithms (rl-zoo's SAC and TQC, ours)
+    only get ``n_envs``.
     """
+    own = int(values["n_envs"])
     values = dict(values, n_envs=int(n_envs))
-    cls = ALGORITHMS[name]["class"]
-    if cls in ("BaselinesDDPG", "DemoDDPG"):
-        values["batch_size"] = 128 * int(n_envs)
-        values["learning_starts"] = int(values["train_freq"]) * int(n_envs)
-    elif cls == "PPO":
-        values["batch_size"] = max(1, int(values["n_steps"]) * int(n_envs) // 32)
+    for key in _SCALED_WITH_ENVS.get(ALGORITHMS[name]["class"], ()):
+        if key in values:
+            values[key] = max(1, int(values[key]) * int(n_envs) // own)
     return values
 
 

@@ -438,7 +438,7 @@ def train_shot_run(spec, run_dir: Path, settings: dict[str, Any], rng_seed: int,
         "resumed_from": None, "demonstrations": demos, "pretrain": fit,
         "seeds": {"model": model_seed, "demo": demo_seed, "eval_base": eval_base,
                   "final_base": final_base},
-        "code": code_version(),
+        "code": [code_version()],  # as train_run: one entry per start
     }
     write_json_exclusive(run_dir / RESULT_FILE, result)
     logger.info("%s: final test success %.2f", spec.run_id, result["final_test_success"])

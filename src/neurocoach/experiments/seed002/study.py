@@ -324,19 +324,23 @@ def _run_summary(result: dict[str, Any], window: int, tol: float) -> dict[str, A
             "demonstration_transitions": int((result.get("demonstrations") or {})
                                              .get("transitions", 0)),
             "train_episodes": len(result["train_episodes"]), "wall_s": result["wall_s"],
-            # the code the run was trained with (None: a run from before it was recorded)
+            # the code of each start and resume of the run (None: from before it was recorded)
             "code": result.get("code")}
 
 
-def _code_label(code: dict[str, Any] | None) -> str:
-    """A run's code as one label: ``0.1.0+<commit>`` (``-dirty`` with uncommitted changes),
-    the version alone outside a checkout, ``not recorded`` for runs from before."""
+def _code_labels(code: list[dict[str, Any]] | dict[str, Any] | None) -> list[str]:
+    """A run's code as labels, one per start and resume: ``0.1.0+<commit>`` (``-dirty``
+    with uncommitted changes), the version alone outside a checkout, ``not recorded`` for
+    a run (or the part of one) from before the code was recorded."""
     if not code:
-        return "not recorded"
-    label = str(code.get("neurocoach"))
-    if code.get("git_commit"):
-        label += f"+{code['git_commit'][:12]}" + ("-dirty" if code.get("git_dirty") else "")
-    return label
+        return ["not recorded"]
+    labels = []
+    for c in code if isinstance(code, list) else [code]:
+        label = str(c.get("neurocoach"))
+        if c.get("git_commit"):
+            label += f"+{c['git_commit'][:12]}" + ("-dirty" if c.get("git_dirty") else "")
+        labels.append(label)
+    return labels
 
 
 def summarize(results: list[dict[str, Any]], window: int = 5,
@@ -365,7 +369,7 @@ def summarize(results: list[dict[str, Any]], window: int = 5,
             "demonstration_transitions": int(np.mean([p["demonstration_transitions"]
                                                       for p in per])),
             "seeds": len(per), "final_test_episodes": int(finals.size),
-            "code_versions": sorted({_code_label(p["code"]) for p in per}),
+            "code_versions": sorted({label for p in per for label in _code_labels(p["code"])}),
             "per_seed": per,
         })
     return rows

@@ -310,6 +310,8 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
                                    her=her, eeg=eeg is not None)
         state = {"evals": [], "train_episodes": [], "train_mark": 0,
                  "next_eval": eval_freq, "next_checkpoint": checkpoint_freq}
+    # the code of every start and resume of the run (a run may span versions)
+    state["code"] = [*state.get("code", []), code_version()]
     if algo_class in models.DEMO_CLASSES:  # demonstrations are replanned, never checkpointed
         state["demonstrations"] = attach_demonstrations(
             model, spec.stage, spec.condition, int(settings["demo_episodes"]),
@@ -357,7 +359,7 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         "demonstrations": state.get("demonstrations"), "pretrain": state.get("pretrain"),
         "seeds": {"model": model_seed, "env": env_seed, "eval_base": eval_base,
                   "final_base": final_base},
-        "code": code_version(),  # what this run was measured with (a study may mix)
+        "code": state["code"],  # each start's and resume's code
     }
     write_json_exclusive(done, result)
     return result

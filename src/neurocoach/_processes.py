@@ -9,7 +9,6 @@ written here with :mod:`ctypes`.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import functools
 import logging
 import os
@@ -36,8 +35,9 @@ def die_with_parent(sig: int = signal.SIGTERM, parent_pid: int | None = None
     if not sys.platform.startswith("linux"):
         return
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
-        failed = libc.prctl(_PR_SET_PDEATHSIG, int(sig)) != 0
+        # the process's own symbols (libc's among them): no library search, which in a
+        # preexec_fn would run a program between fork and exec
+        failed = ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(sig)) != 0
     except (OSError, AttributeError):
         failed = True
     if failed:

@@ -16,6 +16,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from neurocoach.learn.basket_learners import N_BASKETS, LearnerOutcome
+from neurocoach.report.seed001_tables import short_name
 
 __all__ = ["learner_figure", "q_value_figure"]
 
@@ -40,10 +41,6 @@ def q_value_figure(path: Path, title: str, outcome: LearnerOutcome, chosen0: int
     fig.savefig(path, dpi=100)
     return {"file": path.name, "run": run_index, "steps": steps,
             "found": bool(outcome.found(chosen0)[run_index])}
-
-
-def _short(name: str) -> str:
-    return name.removeprefix("target_").removeprefix("adaptive_")
 
 
 def learner_figure(path: Path, results: dict) -> str | None:
@@ -101,7 +98,7 @@ def learner_figure(path: Path, results: dict) -> str | None:
             steps_ax.set_title(f"{p}: steps; dashed: seed 001's Q-learning, "
                                f"~{reported[p]['steps']}", fontsize=9)
         share_ax.set_xlim(0, 1.02)
-        share_ax.set_yticks(y, [_short(n) for n in learners], fontsize=7)
+        share_ax.set_yticks(y, [short_name(n) for n in learners], fontsize=7)
         share_ax.set_ylabel(p)
     axes[0, 0].invert_yaxis()  # the axes share y: once for all, the first learner on top
     axes[-1, 0].set_xlabel("share of runs that found the chosen basket (95 % Wilson)")

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from rich.table import Table
 
-__all__ = ["confusion_table", "goal_lines", "learner_table", "replay_table"]
+__all__ = ["confusion_table", "goal_lines", "learner_table", "replay_table", "short_name"]
 
 
-def _short(name: str) -> str:
+def short_name(name: str) -> str:
     """A learner's printed name: ``target_adaptive_info_fixed`` -> ``info_fixed``."""
     return name.removeprefix("target_").removeprefix("adaptive_")
 
@@ -40,7 +40,7 @@ def learner_table(results: dict, path: str) -> Table:
         for name, r in part["learners"].items():
             star = " *" if name == part.get("new_learner") else ""
             lo, hi = r["median_steps_ci95"]
-            table.add_row(p, _short(name) + star,
+            table.add_row(p, short_name(name) + star,
                           f"{r['success_share']:.3f} [{r['success_ci95'][0]:.3f}, "
                           f"{r['success_ci95'][1]:.3f}]",
                           f"{r['median_steps']:.0f} [{lo:.0f}, {hi:.0f}]")

@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 
 from neurocoach import __version__
-from neurocoach._validate import InputError
+from neurocoach._validate import MAX_SEED, InputError, check_int
 from neurocoach.store.run_dir import check_resumable, new_run_dir
 
 logger = logging.getLogger(__name__)
@@ -549,13 +549,11 @@ def begin_run(run_dir: Path | None, kind: str, config_class: type, results_filen
     -------
     (run_dir, store, config, rng_seed, run_id)
     """
-    from neurocoach._validate import check_int
-
     if resume:
         store, config, rng_seed, run_id = resume_run(Path(run_dir), kind, config_class,
                                                      results_filename)
         return Path(run_dir), store, config, rng_seed, run_id
-    rng_seed = check_int("seed", rng_seed, min_value=0, max_value=2**63 - 1)
+    rng_seed = check_int("seed", rng_seed, min_value=0, max_value=MAX_SEED)
     directory = new_run_dir(run_dir, kind, resumable=True)
     store = create(directory, (kind, config.to_dict(), rng_seed))
     return directory, store, config, rng_seed, int(store.run()["run_id"])

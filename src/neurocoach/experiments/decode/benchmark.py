@@ -143,14 +143,19 @@ def _errp_band_effect() -> dict:
     return out
 
 
+#: Seed 000's Table II classifiers ("svm": the seed's kernel for each detector).
+_TABLE_II_CLASSIFIERS = ("lda", "qda", "ff_bpnn", "cf_bpnn", "naive_bayes", "svm")
+
+
 def _run_seed000(recordings, size: str, rng: np.random.Generator, out: Path,
                  advance: Callable[[int], None], on_total: Callable[[int], None]) -> dict:
     from sklearn.pipeline import Pipeline
 
     n_grid = sum(len(axes["C"]) * len(axes["sigma" if kernel == "rbf" else "degree"])
                  for kernel, axes in SVM_GRID.items())
-    # 2 detectors x 2 features x (6 classifiers, the grid, the nested search); ours; perm.
-    on_total(4 * (6 + n_grid + 1) + 3 + 1)
+    # 2 detectors x 2 features x (Table II's classifiers, the grid, the nested search);
+    # our three detectors; the permutation test
+    on_total(4 * (len(_TABLE_II_CLASSIFIERS) + n_grid + 1) + 3 + 1)
 
     trials, errp, subj, sess = _seed000_data(recordings)
     X_erd, y_erd = det.erd_epochs(trials)
@@ -171,7 +176,7 @@ def _run_seed000(recordings, size: str, rng: np.random.Generator, out: Path,
     rows, grid = [], []
     for (detector, feature), F in feats.items():
         y = labels[detector]
-        for clf in ("lda", "qda", "ff_bpnn", "cf_bpnn", "naive_bayes", "svm"):
+        for clf in _TABLE_II_CLASSIFIERS:
             name, kw = seed_svm[detector] if clf == "svm" else (clf, {})
             # the seed's kernels as written: svm_poly is (x.x' + 1)^3, gamma 1 (the loop's
             # ErrP detector scales it: gamma 1/n_features, "poly SVM (g 1/n)")

@@ -14,7 +14,7 @@ install: $(STAMP)
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[test,rl,brainflow]"
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[test,rl,brainflow,ray]"
 	touch $(STAMP)
 
 demo: $(STAMP)

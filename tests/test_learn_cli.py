@@ -33,9 +33,10 @@ def tiny_run(tmp_path_factory):
 
 
 def comparable(results, *also):
-    """What a resumed run must give alike: all but the timings and the versions."""
+    """What a resumed run (or a run elsewhere) must give alike: all but the timings, the
+    versions and where it ran."""
     return {k: v for k, v in json.loads(json.dumps(results)).items()
-            if k not in ("timing_s", "versions", *also)}
+            if k not in ("timing_s", "versions", "engine", *also)}
 
 
 def test_compare_json_has_the_rows_the_issue_asks_for(tiny_run):

@@ -10,10 +10,17 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
+from typing import TYPE_CHECKING, Any
+
+import typer
 
 from neurocoach._validate import InputError
 
-__all__ = ["as_options", "check_out_or_resume"]
+if TYPE_CHECKING:
+    from neurocoach.engine import Engine
+
+__all__ = ["address_option", "as_options", "check_out_or_resume", "engine_option",
+           "open_engine"]
 
 
 @contextmanager
@@ -53,3 +60,25 @@ def check_out_or_resume(out: object, resume: object, what: str = "run") -> None:
     if out is not None and resume is not None:
         raise InputError(f"give either --out (a new {what}) or --resume (a stopped {what}), "
                          "not both.")
+
+
+def engine_option() -> Any:
+    """The ``--engine local|ray`` option of a command whose runs an engine can spread."""
+    return typer.Option("local", "--engine", help="Where the runs go: local (this "
+                        "machine) or ray (Ray tasks on a cluster; the [ray] extra).")
+
+
+def address_option() -> Any:
+    """The ``--address`` option that goes with :func:`engine_option`."""
+    return typer.Option(None, "--address", help="With --engine ray: the cluster's address "
+                        "(host:port of `ray start --head`); default: a Ray instance on "
+                        "this machine.")
+
+
+def open_engine(engine: str, address: str | None, n_jobs: int = 1) -> Engine:
+    """The engine of ``--engine`` and ``--address``, connected (bad input: one line, before
+    anything is written). Close it when the work ends (it is a context manager)."""
+    from neurocoach.engine import make_engine
+
+    with as_options({"address": "--address", "n_jobs": "--n-jobs"}):
+        return make_engine(engine, address=address, n_jobs=n_jobs)

@@ -23,7 +23,7 @@ from rich.console import Console
 
 from neurocoach._validate import MAX_SEED, check_option, parse_int
 from neurocoach.cli import _logs
-from neurocoach.cli._options import as_options
+from neurocoach.cli._options import address_option, as_options, engine_option, open_engine
 from neurocoach.report.seed001_tables import confusion_table, goal_lines, learner_table
 
 logger = logging.getLogger(__name__)
@@ -72,6 +72,8 @@ def seed001(
                    "P1 or P2 and the seed's 32 channels at 256 Hz."),
     out: Optional[Path] = typer.Option(
         None, help="New run directory (default: runs/seed001-<time>); never overwritten."),
+    engine: str = engine_option(),
+    address: Optional[str] = address_option(),
 ) -> None:
     """Seed 001's study: Q-learning and our target learners, replay and simulation."""
     from neurocoach.experiments.seed001 import study as s1
@@ -96,13 +98,14 @@ def seed001(
         from neurocoach.experiments.seed001.simulation import load_trained_decoder
 
         load_trained_decoder(decoder)  # refuses other channels or rates before any write
-    directory = rd.new_run_dir(out, s1.KIND)  # refuses a directory that holds anything
-    start = time.perf_counter()
-    with _logs.run_log(directory), _logs.progress(
-            "[bold]seed 001 (replay, simulation)", console) as progress:
-        task = progress.add_task("steps", total=s1.progress_total(config))
-        results = s1.run(directory, config, rng_seed,
-                         advance=lambda k: progress.advance(task, k))
+    with open_engine(engine, address) as runner:
+        directory = rd.new_run_dir(out, s1.KIND)  # refuses a directory that holds anything
+        start = time.perf_counter()
+        with _logs.run_log(directory), _logs.progress(
+                "[bold]seed 001 (replay, simulation)", console) as progress:
+            task = progress.add_task("steps", total=s1.progress_total(config))
+            results = s1.run(directory, config, rng_seed,
+                             advance=lambda k: progress.advance(task, k), engine=runner)
     elapsed = time.perf_counter() - start
     console.print(learner_table(results, "replay"))
     lines = goal_lines(results, "replay")

@@ -21,7 +21,12 @@ from rich.console import Console
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
 from neurocoach.cli import _logs
-from neurocoach.cli._options import check_out_or_resume
+from neurocoach.cli._options import (
+    address_option,
+    check_out_or_resume,
+    engine_option,
+    open_engine,
+)
 from neurocoach.report.learn_tables import eeg_table, summary_table
 
 learn_app = typer.Typer(
@@ -90,7 +95,9 @@ def compare(
         None, help="Runs of each deep learner (default: the size's, 10 small, 20 paper)."),
     resume: Optional[Path] = typer.Option(
         None, help="Continue the stopped comparison in this directory (its options are "
-                   "kept)."),
+                   "kept; the engine may change)."),
+    engine: str = engine_option(),
+    address: Optional[str] = address_option(),
 ) -> None:
     """Run the learners on the same trials through each decoder channel and write compare.json."""
     from neurocoach.experiments.seed000 import learn_compare as lc
@@ -107,13 +114,21 @@ def compare(
             overrides["deep_runs"] = parse_int("--deep-runs", deep_runs, min_value=1,
                                                max_value=10_000)
         config = lc.CompareConfig.preset(size, **overrides)
-        directory = rd.new_run_dir(out, lc.KIND, resumable=True)  # refuses a non-empty one
-    with _logs.run_log(directory), _logs.progress("[bold]learner comparison (runs)",
-                                                  console) as progress:
-        task = progress.add_task("runs", total=None)
-        results = lc.run(directory, config, rng_seed, resume=resume is not None,
-                         advance=lambda k: progress.advance(task, k),
-                         on_total=lambda n: progress.update(task, total=n))
+    # the local engine of None is made from the run's own config (a resumed one's stored)
+    runner = None if engine == "local" and address is None else open_engine(engine, address)
+    try:
+        if resume is None:
+            directory = rd.new_run_dir(out, lc.KIND, resumable=True)  # refuses a non-empty one
+        with _logs.run_log(directory), _logs.progress("[bold]learner comparison (runs)",
+                                                      console) as progress:
+            task = progress.add_task("runs", total=None)
+            results = lc.run(directory, config, rng_seed, resume=resume is not None,
+                             advance=lambda k: progress.advance(task, k),
+                             on_total=lambda n: progress.update(task, total=n),
+                             engine=runner)
+    finally:
+        if runner is not None:
+            runner.close()
     console.print(summary_table(results))
     eeg = eeg_table(results)
     if eeg is not None:

@@ -22,7 +22,13 @@ from rich.console import Console
 
 from neurocoach._validate import MAX_SEED, InputError, check_option, parse_int
 from neurocoach.cli import _logs
-from neurocoach.cli._options import as_options, check_out_or_resume
+from neurocoach.cli._options import (
+    address_option,
+    as_options,
+    check_out_or_resume,
+    engine_option,
+    open_engine,
+)
 from neurocoach.experiments.seed002.config import ALGORITHM_NAMES
 from neurocoach.report.seed002_tables import anchors_table, eeg_table, results_table
 
@@ -88,6 +94,8 @@ def seed002(
         None, "--n-envs", help="Environments per run (in subprocesses at paper and "
         "seed-scale), the batch scaled as the seed's MPI workers: DDPG(+HER) 128 x N "
         "transitions per update (default: 2; seed-scale 24)."),
+    engine: str = engine_option(),
+    address: Optional[str] = address_option(),
 ) -> None:
     """Train seed 002's PPO, DDPG, DDPG+HER and our SAC/TQC+HER; write seed002.json."""
     from neurocoach.experiments.seed002 import study as s2
@@ -120,15 +128,18 @@ def seed002(
                                                              min_value=1, max_value=256))
         if not s2.plan_runs(config):
             raise InputError("the chosen --algos, --stages and --conditions leave no run.")
-        directory = rd.new_run_dir(out, s2.KIND, resumable=True)
-    start = time.perf_counter()
-    with _logs.run_log(directory), _logs.progress("[bold]seed 002[/bold] {task.description}",
-                                                  console) as progress:
-        task = progress.add_task("steps", total=None)
-        results = s2.run(directory, config, rng_seed, resume=resume is not None,
-                         on_total=lambda n: progress.update(task, total=n),
-                         advance=lambda k: progress.advance(task, k),
-                         on_run=lambda name: progress.update(task, description=name))
+    with open_engine(engine, address) as runner:
+        if resume is None:
+            directory = rd.new_run_dir(out, s2.KIND, resumable=True)
+        start = time.perf_counter()
+        with _logs.run_log(directory), _logs.progress(
+                "[bold]seed 002[/bold] {task.description}", console) as progress:
+            task = progress.add_task("steps", total=None)
+            results = s2.run(directory, config, rng_seed, resume=resume is not None,
+                             on_total=lambda n: progress.update(task, total=n),
+                             advance=lambda k: progress.advance(task, k),
+                             on_run=lambda name: progress.update(task, description=name),
+                             engine=runner)
     console.print(results_table(results))
     console.print(anchors_table(results))
     eeg = eeg_table(results)

@@ -67,17 +67,16 @@ import importlib.util
 import logging
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from contextlib import closing
 from dataclasses import dataclass
-from multiprocessing import get_all_start_methods, get_context
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from neurocoach._processes import dies_with_this_process
 from neurocoach._validate import InputError, check_int, check_option
 from neurocoach.bci.eeg_channel import EEGChannel, EEGChannelConfig, build_eeg_channel
+from neurocoach.engine import Engine, LocalEngine
 from neurocoach.learn.bandits import UCB1, ThompsonSampling
 from neurocoach.learn.compare import (
     LearnerSpec,
@@ -445,21 +444,15 @@ class GridTables:
     evaluate: np.ndarray
 
 
-def _pool(n_jobs: int) -> ProcessPoolExecutor | None:
-    if n_jobs == 1:
-        return None
-    # fork where the platform has it: workers inherit what they need and do not re-import
-    # the caller's main module (which spawn would run again)
-    method = "fork" if "fork" in get_all_start_methods() else "spawn"
-    # a worker ends with the run: a killed run leaves no worker computing for nobody
-    return ProcessPoolExecutor(max_workers=n_jobs, mp_context=get_context(method),
-                               initializer=dies_with_this_process())
+def _workers(engine: Engine | None, config: CompareConfig) -> int:
+    return config.n_jobs if engine is None else engine.workers
 
 
-def _parallel(pool, function, jobs: list[tuple]) -> list:
-    if pool is None:
+def _parallel(engine: Engine | None, function, jobs: list[tuple]) -> list:
+    if engine is None:
         return [function(*job) for job in jobs]
-    return list(pool.map(function, *zip(*jobs)))
+    with closing(engine.imap(function, jobs)) as results:
+        return list(results)
 
 
 def _table_part(states, actions, grid, n_throws, noise, rng_seed, kind):
@@ -469,7 +462,7 @@ def _table_part(states, actions, grid, n_throws, noise, rng_seed, kind):
 
 
 def grid_tables(grid: ThrowGrid, config: CompareConfig, rng_seed: int,
-                pool: ProcessPoolExecutor | None = None) -> GridTables:
+                engine: Engine | None = None) -> GridTables:
     """Measure every (state, grid action) by physics, on two independent streams.
 
     Each (state, action) has its own stream, so splitting the work over processes does
@@ -477,13 +470,14 @@ def grid_tables(grid: ThrowGrid, config: CompareConfig, rng_seed: int,
     """
     states = np.repeat(np.arange(N_STATES), grid.n_actions)
     actions = np.tile(np.arange(grid.n_actions), N_STATES)
-    parts = np.array_split(np.arange(len(states)), 4 * config.n_jobs)
+    # parts of the work (each (state, action) has its own stream: any split gives alike)
+    parts = np.array_split(np.arange(len(states)), 4 * _workers(engine, config))
     performer = ROBOT_NOISE if config.performer == "robot" else EXPERT_NOISE
     out = []
     for n_throws, noise, kind in ((config.n_pool_throws, performer, _POOL),
                                   (config.n_eval_throws, ROBOT_NOISE, _EVAL)):
         jobs = [(states[i], actions[i], grid, n_throws, noise, rng_seed, kind) for i in parts]
-        out.append(np.concatenate(_parallel(pool, _table_part, jobs)).reshape(
+        out.append(np.concatenate(_parallel(engine, _table_part, jobs)).reshape(
             N_STATES, grid.n_actions))
     return GridTables(*out)
 
@@ -494,11 +488,11 @@ def _oracle_part(states, start, rng_seed, n_search, n_measure):
 
 
 def oracle(grid: ThrowGrid, tables: GridTables, config: CompareConfig, rng_seed: int,
-           pool: ProcessPoolExecutor | None = None) -> OracleResult:
+           engine: Engine | None = None) -> OracleResult:
     """The physics oracle of every state, started from the best grid action."""
     start = grid.parameters(np.argmax(tables.evaluate, axis=1))
-    parts = np.array_split(np.arange(N_STATES), config.n_jobs)
-    results = _parallel(pool, _oracle_part, [
+    parts = np.array_split(np.arange(N_STATES), _workers(engine, config))
+    results = _parallel(engine, _oracle_part, [
         (p, start[p], rng_seed, config.oracle_search_throws, config.oracle_measure_throws)
         for p in parts])
     return OracleResult(np.concatenate([r.parameters for r in results]),
@@ -575,7 +569,7 @@ class _Checkpoints:
         self.store.save_checkpoint(self.run_id, name, n_runs, arrays)
 
 
-def _run_all(context: _Context, space: str, n_runs: int, runs_per_batch: int, pool,
+def _run_all(context: _Context, space: str, n_runs: int, runs_per_batch: int, engine: Engine,
              advance: Callable[[int], None], checkpoints: _Checkpoints) -> list[list]:
     """Every batch of a group, each committed to the store as it ends (``"{space}-{b}"``);
     batches already there (a resumed run) are read back, not run again."""
@@ -599,12 +593,11 @@ def _run_all(context: _Context, space: str, n_runs: int, runs_per_batch: int, po
                                  "or from another version: start a new run.") from None
             advance(len(runs))
     if jobs:
-        done = (map(_run_batch, *zip(*jobs)) if pool is None
-                else pool.map(_run_batch, *zip(*jobs)))
-        for (_, b, runs, _), result in zip(jobs, done):
-            checkpoints.save(f"{space}-{b}", len(runs), runs_to_arrays(result))
-            results[b] = result
-            advance(len(runs))
+        with closing(engine.imap(_run_batch, jobs)) as done:  # a failure cancels the rest
+            for (_, b, runs, _), result in zip(jobs, done):
+                checkpoints.save(f"{space}-{b}", len(runs), runs_to_arrays(result))
+                results[b] = result
+                advance(len(runs))
     return results
 
 
@@ -740,7 +733,8 @@ def _deep_settings(config: CompareConfig, specs: dict[str, LearnerSpec]) -> dict
 
 def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int = 0, *,
         resume: bool = False, advance: Callable[[int], None] | None = None,
-        on_total: Callable[[int], None] | None = None) -> dict[str, Any]:
+        on_total: Callable[[int], None] | None = None,
+        engine: Engine | None = None) -> dict[str, Any]:
     """Run the comparison and write ``compare.json`` (and the Fig. 6 plot) into a new directory.
 
     Every finished part (the two tables, the oracle, each batch of runs) is committed to
@@ -762,6 +756,10 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
         Continue the run stored in ``run_dir``.
     advance, on_total : callable, optional
         Progress hooks, counted in runs (those read back from the store included).
+    engine : Engine, optional
+        Where the parts run (:mod:`neurocoach.engine`); default: a
+        :class:`~neurocoach.engine.LocalEngine` of ``config.n_jobs`` processes. Every
+        part draws from its own streams, so the engine changes no number.
 
     Returns
     -------
@@ -771,8 +769,8 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
         ``action_space``, ``family``, ``channel``, and for a channel that drops trials
         ``used_share``), ``channels`` (each channel's description; for ``"eeg"`` its
         calibration and measured confusion), ``deep`` (the deep learners' settings),
-        ``oracle``, ``grid``, ``fig6``, ``goal``, ``timing_s``, and apart from ours
-        ``rng_seed``, ``config``, ``versions``, ``seed_reported``.
+        ``oracle``, ``grid``, ``fig6``, ``goal``, ``timing_s``, ``engine`` (where it
+        ran), and apart from ours ``rng_seed``, ``config``, ``versions``, ``seed_reported``.
     """
     if not resume:
         config = config or CompareConfig.preset("small")
@@ -783,7 +781,7 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
         rng_seed=rng_seed)
     with store:
         results = _compare(directory, config, rng_seed, _Checkpoints(store, run_id),
-                           advance or (lambda k: None), on_total)
+                           advance or (lambda k: None), on_total, engine)
         rd.write_json_exclusive(directory / RESULTS_FILENAME, results)
         store.set_status(run_id, "complete")
     logger.info("learn compare: %s written (%s)", directory / RESULTS_FILENAME,
@@ -791,31 +789,32 @@ def run(run_dir: Path | None, config: CompareConfig | None = None, rng_seed: int
     return results
 
 
-def _measured_tables(grid: ThrowGrid, config: CompareConfig, rng_seed: int, pool,
+def _measured_tables(grid: ThrowGrid, config: CompareConfig, rng_seed: int, engine: Engine,
                      checkpoints: _Checkpoints) -> GridTables:
     saved = checkpoints.load("tables")
     if saved is not None:
         return GridTables(saved["teach"], saved["evaluate"])
-    tables = grid_tables(grid, config, rng_seed, pool)
+    tables = grid_tables(grid, config, rng_seed, engine)
     checkpoints.save("tables", 0, {"teach": tables.teach, "evaluate": tables.evaluate})
     return tables
 
 
 def _measured_oracle(grid: ThrowGrid, tables: GridTables, config: CompareConfig,
-                     rng_seed: int, pool, checkpoints: _Checkpoints) -> OracleResult:
+                     rng_seed: int, engine: Engine, checkpoints: _Checkpoints
+                     ) -> OracleResult:
     saved = checkpoints.load("oracle")
     if saved is not None:
         return OracleResult(saved["parameters"], saved["success"], saved["search_success"],
                             config.oracle_measure_throws)
-    best = oracle(grid, tables, config, rng_seed, pool)
+    best = oracle(grid, tables, config, rng_seed, engine)
     checkpoints.save("oracle", 0, {"parameters": best.parameters, "success": best.success,
                                    "search_success": best.search_success})
     return best
 
 
 def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints: _Checkpoints,
-             advance: Callable[[int], None], on_total: Callable[[int], None] | None
-             ) -> dict[str, Any]:
+             advance: Callable[[int], None], on_total: Callable[[int], None] | None,
+             engine: Engine | None = None) -> dict[str, Any]:
     """The comparison of :func:`run`, its finished parts kept in ``checkpoints``."""
     specs = learner_specs(config.grid.dims, (2,) * 18)
     groups = {_group(specs[n]) for n in config.learners}
@@ -828,13 +827,14 @@ def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints:
         on_total(grid_runs + junction_runs + deep_runs)
     timing: dict[str, float] = {}
     grid = config.grid
-    pool = _pool(config.n_jobs)
+    own = engine is None
+    engine = LocalEngine(config.n_jobs) if own else engine
     try:
         t0 = time.perf_counter()
-        tables = _measured_tables(grid, config, rng_seed, pool, checkpoints)
+        tables = _measured_tables(grid, config, rng_seed, engine, checkpoints)
         timing["tables"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        best = _measured_oracle(grid, tables, config, rng_seed, pool, checkpoints)
+        best = _measured_oracle(grid, tables, config, rng_seed, engine, checkpoints)
         timing["oracle"] = time.perf_counter() - t0
         winning = tables.evaluate >= tables.evaluate.max(axis=1, keepdims=True) - WINNING_MARGIN
         quantiser = None
@@ -849,21 +849,21 @@ def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints:
             timing["eeg_channel"] = time.perf_counter() - t0
         context = _Context(config, rng_seed, tables, winning, quantiser, eeg)
         t0 = time.perf_counter()
-        grid_batches = _run_all(context, "grid", grid_runs, config.runs_per_batch, pool,
+        grid_batches = _run_all(context, "grid", grid_runs, config.runs_per_batch, engine,
                                 advance, checkpoints)
         timing["grid_learners"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         junction_batches = _run_all(context, "junction", junction_runs,
-                                    config.junction_runs_per_batch, pool, advance,
+                                    config.junction_runs_per_batch, engine, advance,
                                     checkpoints)
         timing["junction_learners"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        deep_batches = _run_all(context, "deep", deep_runs, config.deep_runs_per_batch, pool,
+        deep_batches = _run_all(context, "deep", deep_runs, config.deep_runs_per_batch, engine,
                                 advance, checkpoints)
         timing["deep_learners"] = time.perf_counter() - t0
     finally:
-        if pool is not None:
-            pool.shutdown()
+        if own:
+            engine.close()
     collected = _collect(grid_batches + junction_batches + deep_batches)
     rows = _rows(collected, best.success)
     fig6 = _fig6(collected)
@@ -894,6 +894,7 @@ def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints:
         "channels": _channels(config, eeg),
         "deep": _deep_settings(config, specs),
         "timing_s": timing,
+        "engine": engine.describe(),
         "rng_seed": rng_seed,
         "config": config.to_dict(),
         "versions": rd.versions(),

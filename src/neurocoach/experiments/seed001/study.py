@@ -42,6 +42,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -50,6 +51,7 @@ import numpy as np
 from neurocoach._random import keyed_generator, keyed_seed_sequence
 from neurocoach._validate import InputError, check_int, check_option
 from neurocoach.eeg.evaluation import wilson_interval
+from neurocoach.engine import Engine, LocalEngine
 from neurocoach.experiments.decode.reported import SEED001_CONFUSION
 from neurocoach.experiments.seed001.simulation import (
     SIM_PARTICIPANTS,
@@ -579,31 +581,60 @@ def progress_total(config: Seed001Config) -> int:
         per_path + (per_path + SIMULATION_STEPS if config.simulate else 0))
 
 
+def _part_units(kind: str) -> int:
+    """The progress units of one participant's replay or simulation."""
+    return len(LEARNERS) + SELECTION_STEPS + (SIMULATION_STEPS if kind == "simulation" else 0)
+
+
+def participant_part(kind: str, participant: str, config: Seed001Config, rng_seed: int,
+                     advance: Callable[[int], None] | None = None,
+                     ) -> tuple[dict, LearnerOutcome, TrainedDecoder | None]:
+    """One participant's ``"replay"`` or ``"simulation"``: the job an engine runs.
+
+    Returns its summary (for the replay with the two confusion tables), its Q-learning
+    outcome (the figures') and, for the simulation, the decoder it used.
+    """
+    if kind == "replay":
+        summary, outcomes = replay_participant(participant, config, rng_seed, advance)
+        summary["calibration_confusion"] = calibration_confusion(participant).tolist()
+        summary["transfer_confusion"] = transfer_confusion(participant).tolist()
+        return summary, outcomes["q_learning"], None
+    summary, outcomes, decoder = simulation_participant(participant, config, rng_seed,
+                                                        advance)
+    return summary, outcomes["q_learning"], decoder
+
+
 def run(run_dir: Path, config: Seed001Config, rng_seed: int, *,
-        advance: Callable[[int], None] | None = None) -> dict:
+        advance: Callable[[int], None] | None = None,
+        engine: Engine | None = None) -> dict:
     """Run the replay and the simulation, write ``seed001.json`` and the figures.
 
     ``run_dir`` must exist (see :func:`neurocoach.store.run_dir.new_run_dir`).
     Everything is computed before anything is written; the figures come next and the
     JSON last and whole, so a failure leaves no results file. ``advance(k)``, where given,
-    reports progress in the units of :func:`progress_total`.
+    reports progress in the units of :func:`progress_total`. ``engine`` says where each
+    participant's replay and simulation run (:mod:`neurocoach.engine`; default here, one
+    after another); each draws from its own streams, so the engine changes no number.
     """
     run_dir = Path(run_dir)
     rng_seed = check_int("rng_seed", rng_seed, min_value=0)
     if (run_dir / RESULTS_FILENAME).exists():
         raise InputError(f"{run_dir / RESULTS_FILENAME} already exists; it is never "
                          "overwritten.")
+    engine = engine or LocalEngine(1)
+    parts = [(kind, p) for p in config.participants
+             for kind in (("replay", "simulation") if config.simulate else ("replay",))]
+    jobs = [(kind, p, config, rng_seed, advance if engine.in_process else None)
+            for kind, p in parts]
     replay, replay_q, sim, sim_q, decoders = {}, {}, {}, {}, {}
-    for p in config.participants:
-        summary, outcomes = replay_participant(p, config, rng_seed, advance)
-        summary["calibration_confusion"] = calibration_confusion(p).tolist()
-        summary["transfer_confusion"] = transfer_confusion(p).tolist()
-        replay[p] = summary
-        replay_q[p] = outcomes["q_learning"]
-        if config.simulate:
-            sim[p], outcomes, decoders[p] = simulation_participant(p, config, rng_seed,
-                                                                   advance)
-            sim_q[p] = outcomes["q_learning"]
+    with closing(engine.imap(participant_part, jobs)) as done:  # a failure cancels the rest
+        for (kind, p), (summary, q_outcome, decoder) in zip(parts, done):
+            if not engine.in_process and advance is not None:
+                advance(_part_units(kind))
+            if kind == "replay":
+                replay[p], replay_q[p] = summary, q_outcome
+            else:
+                sim[p], sim_q[p], decoders[p] = summary, q_outcome, decoder
     figures, sim_figures = {}, {}
     for p in config.participants:
         n = 4 if p == "P1" else 5
@@ -634,6 +665,7 @@ def run(run_dir: Path, config: Seed001Config, rng_seed: int, *,
         "rng_seed": rng_seed,
         "config": config.as_dict(),
         "versions": versions(),
+        "engine": engine.describe(),
         "seed_reported": SEED_REPORTED,
     }
     results["figures"] = [name for name in (learner_figure(run_dir / LEARNER_FIGURE, results),)

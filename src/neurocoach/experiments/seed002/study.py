@@ -73,6 +73,7 @@ import json
 import logging
 import time
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -81,6 +82,7 @@ from typing import Any
 import numpy as np
 
 from neurocoach._validate import InputError, check_int, check_option, stored_config
+from neurocoach.engine import Engine, LocalEngine
 from neurocoach.experiments.seed002 import config as cfg
 from neurocoach.experiments.seed002.config import env_kwargs, parse_condition
 from neurocoach.experiments.seed002.gif import write_gif
@@ -483,6 +485,29 @@ def _read_plan(path: Path) -> dict[str, Any]:
     return plan
 
 
+def train_spec(spec: RunSpec, directory: Path, config: Seed002Config, rng_seed: int,
+               advance: Callable[[int], None] | None = None) -> dict[str, Any]:
+    """Train one run of the plan into ``directory`` (:func:`train_run` with the study's
+    settings); the job an engine runs. Its directory's parent must be the study's
+    ``runs/`` folder, on a filesystem this process sees."""
+    import torch
+
+    study = Path(directory).parent.parent
+    if not (study / PLAN_FILENAME).exists():
+        raise InputError(f"{study}: no {PLAN_FILENAME} here. A run on a Ray cluster writes "
+                         "into the study's directory, so it must lie on a filesystem that "
+                         "every node mounts at the same path (NFS, a shared volume).")
+    torch.set_num_threads(config.torch_threads)
+    a = cfg.ALGORITHMS[spec.algo]
+    return train_run(
+        spec, directory, algo_class=a["class"], her=a["her"],
+        settings=cfg.algorithm_settings(spec.algo, config.size, config.n_envs),
+        total_timesteps=config.total_timesteps, rng_seed=rng_seed,
+        eval_freq=config.eval_freq, n_eval_episodes=config.n_eval_episodes,
+        n_final_episodes=config.n_final_episodes, checkpoint_freq=config.checkpoint_freq,
+        subproc=config.subproc, advance=advance or (lambda n: None))
+
+
 def total_steps(config: Seed002Config) -> int:
     """Transitions the whole plan trains (for progress bars)."""
     return len(plan_runs(config)) * config.total_timesteps
@@ -491,7 +516,8 @@ def total_steps(config: Seed002Config) -> int:
 def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = False,
         on_total: Callable[[int], None] = lambda n: None,
         advance: Callable[[int], None] = lambda n: None,
-        on_run: Callable[[str], None] = lambda name: None) -> dict[str, Any]:
+        on_run: Callable[[str], None] = lambda name: None,
+        engine: Engine | None = None) -> dict[str, Any]:
     """Run (or resume) the study in ``run_dir``; write and return ``seed002.json``.
 
     Parameters
@@ -507,7 +533,11 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
         Continue a stopped study: finished runs are skipped, started ones continue
         from their last checkpoint.
     on_total, advance, on_run : callable
-        Progress hooks: total transitions, new transitions, the run starting.
+        Progress hooks: total transitions, new transitions, the run starting. On an
+        engine that runs elsewhere, a run's transitions are told when it ends.
+    engine : Engine, optional
+        Where the runs go (:mod:`neurocoach.engine`); default: here, one after another.
+        Each run draws from its own streams, so the engine changes no number.
     """
     import torch  # the rl extra's; the module itself imports without it
 
@@ -534,23 +564,28 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
         write_json_exclusive(plan_path, {"experiment": KIND, "config": config.to_dict(),
                                          "rng_seed": int(rng_seed)})
     start = time.perf_counter()
+    engine = engine or LocalEngine(1)
     threads = torch.get_num_threads()
     torch.set_num_threads(config.torch_threads)
     try:
         specs = plan_runs(config)
         on_total(len(specs) * config.total_timesteps)
-        results = []
-        for spec in specs:
-            on_run(spec.run_id)
-            a = cfg.ALGORITHMS[spec.algo]
-            results.append(train_run(
-                spec, run_dir / "runs" / spec.run_id, algo_class=a["class"], her=a["her"],
-                settings=cfg.algorithm_settings(spec.algo, config.size, config.n_envs),
-                total_timesteps=config.total_timesteps, rng_seed=rng_seed,
-                eval_freq=config.eval_freq, n_eval_episodes=config.n_eval_episodes,
-                n_final_episodes=config.n_final_episodes,
-                checkpoint_freq=config.checkpoint_freq, subproc=config.subproc,
-                advance=advance))
+        jobs = [(spec, run_dir / "runs" / spec.run_id, config, rng_seed,
+                 advance if engine.in_process else None) for spec in specs]
+        if engine.in_process:
+            results = []
+            for job in jobs:
+                on_run(job[0].run_id)
+                results.append(train_spec(*job))
+        else:
+            on_run(f"{len(specs)} runs on {engine.name}")
+            # a run's subprocess environments each take a core
+            results = []
+            with closing(engine.imap(train_spec, jobs, num_cpus=config.n_envs
+                                     if config.subproc else 1)) as done:  # a failure
+                for result in done:                                  # cancels the rest
+                    results.append(result)
+                    advance(config.total_timesteps)
         on_run("anchors")
         anchors = _anchors(config, specs, rng_seed)
         on_run("oracle on the final episodes")
@@ -622,6 +657,7 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
                    for r in results},
         "figures": files, "gif": gif,
         "wall_s": time.perf_counter() - start,
+        "engine": engine.describe(),
         "seed_reported": SEED002_REPORTED,
     }
     write_json_exclusive(run_dir / RESULTS_FILENAME, out)

@@ -1,0 +1,166 @@
+"""Engines: the same seeds give the same results files here and as tasks on a Ray cluster.
+
+The Ray half runs against a real cluster (``ray start --head``, two CPUs) inside a
+network namespace that holds only the loopback interface (``unshare -n``, then ``ip link
+set lo up``): outside one, Ray would advertise the machine's network address. Each of
+the three studies an engine can spread (seed 002's runs, ``learn compare``'s parts, seed
+001's participants) runs there (``tests/ray_session.py``), seed 002's and the
+comparison's stopped part-way and resumed by the command under Ray, and each results file
+is compared with the one the local engine writes here.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from engine_runs import SEED001_ARGS, compare_config, seed002_config
+from neurocoach._validate import InputError
+from neurocoach.cli import main
+from neurocoach.engine import LocalEngine, RayEngine, make_engine
+from neurocoach.experiments.seed000 import learn_compare as lc
+from neurocoach.experiments.seed002 import study as s2
+from neurocoach.store.run_dir import new_run_dir
+
+HERE = Path(__file__).resolve().parent
+#: What may differ between engines: where and how long it ran, and the versions.
+WHERE = ("engine", "wall_s", "timing_s", "versions")
+
+
+def _square_and_pid(x: int) -> tuple[int, int]:
+    return x * x, os.getpid()
+
+
+@pytest.mark.parametrize("n_jobs", [1, 2])
+def test_local_engine_yields_results_in_the_order_of_the_jobs(n_jobs):
+    with LocalEngine(n_jobs) as engine:
+        out = list(engine.imap(_square_and_pid, [(i,) for i in range(6)]))
+    assert [r for r, _ in out] == [i * i for i in range(6)]
+    pids = {pid for _, pid in out}
+    assert (pids == {os.getpid()}) if n_jobs == 1 else (os.getpid() not in pids)
+    assert engine.in_process == (n_jobs == 1) and engine.workers == n_jobs
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(name="mpi"), ["--engine", "'mpi'", "local", "ray"]),
+    (dict(name="local", address="127.0.0.1:6379"), ["--address", "--engine ray"]),
+    (dict(name="local", n_jobs=0), ["n_jobs", "[1, 64]"]),
+    (dict(name="ray", address="127.0.0.1:1"), ["127.0.0.1:1", "no Ray cluster answers"]),
+    (dict(name="ray", address="head-node"), ["host:port", "'head-node'"]),
+    (dict(name="ray", address="a b:1"), ["--address", "'a b:1'"]),
+])
+def test_bad_engines_are_one_line(kwargs, words):
+    with pytest.raises(InputError) as err:
+        make_engine(**kwargs)
+    assert all(w in str(err.value) for w in words) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("command", [["experiment", "seed002"], ["experiment", "seed001"],
+                                     ["learn", "compare"]])
+def test_a_cluster_that_does_not_answer_is_refused_before_any_file(command, tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main([*command, "--engine", "ray", "--address", "127.0.0.1:1", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "no Ray cluster answers" in err
+    assert not out.exists()
+
+
+def _without(data, keys=WHERE):
+    """``data`` with ``keys`` dropped at every depth."""
+    if isinstance(data, dict):
+        return {k: _without(v, keys) for k, v in data.items() if k not in keys}
+    if isinstance(data, list):
+        return [_without(v, keys) for v in data]
+    return data
+
+
+def _read(path: Path):
+    return _without(json.loads(path.read_text()))
+
+
+def _can_unshare() -> str | None:
+    if shutil.which("unshare") is None or shutil.which("ip") is None:
+        return "needs unshare and ip (util-linux, iproute2)"
+    probe = subprocess.run(["unshare", "-n", "ip", "link", "set", "lo", "up"],
+                           capture_output=True, text=True)
+    return None if probe.returncode == 0 else f"unshare -n is not allowed here: {probe.stderr}"
+
+
+@pytest.fixture(scope="module")
+def ray_runs(tmp_path_factory):
+    """Every study run as Ray tasks on a two-CPU cluster on loopback (``ray_session.py``)."""
+    reason = _can_unshare()
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        reason = reason or "needs Ray (the [ray] extra)"
+    if reason:
+        if os.environ.get("NEUROCOACH_REQUIRE_RAY_CLUSTER"):  # CI: never skipped
+            pytest.fail(reason)
+        pytest.skip(reason)
+    base = tmp_path_factory.mktemp("ray")
+    out = base / "out"
+    out.mkdir()
+    token = base / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    ray = Path(sys.executable).with_name("ray")
+    script = (
+        "set -e; ip link set lo up; "
+        f"{ray} start --head --node-ip-address 127.0.0.1 --port 6399 --num-cpus 2 "
+        f"--include-dashboard false --disable-usage-stats --temp-dir {base / 'ray'} "
+        "> /dev/null; "
+        f"trap '{ray} stop --grace-period 1 > /dev/null 2>&1' EXIT; "
+        f"{sys.executable} {HERE / 'ray_session.py'} {out} 127.0.0.1:6399")
+    env = {**os.environ, "RAY_AUTH_TOKEN_PATH": str(token), "RAY_USAGE_STATS_ENABLED": "0"}
+    done = subprocess.run(["unshare", "-n", "bash", "-c", script], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    assert json.loads((out / "exit_codes.json").read_text()) == {
+        "seed002 --resume": 0, "seed001": 0, "learn compare --resume": 0}
+    return out
+
+
+def test_seed002_stopped_and_resumed_under_ray_writes_the_local_results(ray_runs, tmp_path):
+    local = new_run_dir(tmp_path / "local", s2.KIND, resumable=True)
+    s2.run(local, seed002_config(), 3)
+    there = ray_runs / "seed002"
+    assert _read(there / "seed002.json") == _read(local / "seed002.json")
+    ran = json.loads((there / "seed002.json").read_text())["engine"]
+    assert ran == {"name": "ray", "address": "127.0.0.1:6399", "workers": 2}
+    # the run that had finished at the stop was read back, not trained again
+    finished = json.loads((there / "finished_at_stop.json").read_text())
+    assert finished
+    for name, mtime_ns in finished.items():
+        assert (there / name).stat().st_mtime_ns == mtime_ns
+    for result in sorted((there / "runs").glob("*/result.json")):
+        twin = local / result.relative_to(there)
+        assert _read(result) == _read(twin)
+
+
+def test_learn_compare_under_ray_uninterrupted_and_resumed_writes_the_local_results(
+        ray_runs, tmp_path):
+    local = lc.run(tmp_path / "local", compare_config(), rng_seed=3)
+    expected = _without(json.loads(json.dumps(local)))
+    assert _read(ray_runs / "compare" / lc.RESULTS_FILENAME) == expected
+    assert _read(ray_runs / "compare-stopped" / lc.RESULTS_FILENAME) == expected
+    # the local engine split the tables over 1 x 4 parts, Ray over 2 x 4: no number moved
+    assert local["engine"] == {"name": "local", "n_jobs": 1}
+
+
+def test_seed001_under_ray_writes_the_local_results(ray_runs, tmp_path):
+    assert main(["experiment", "seed001", *SEED001_ARGS, "--out", str(tmp_path / "l")]) == 0
+    assert _read(ray_runs / "seed001" / "seed001.json") == _read(tmp_path / "l" /
+                                                                   "seed001.json")
+
+
+def test_ray_engine_without_ray_says_how_to_install_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
+    with pytest.raises(InputError, match=r"pip install 'neurocoach\[ray\]'"):
+        RayEngine()

@@ -26,7 +26,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from engine_runs import SEED001_ARGS, compare_config, seed002_config  # noqa: E402
-
 from neurocoach.cli import main  # noqa: E402
 from neurocoach.engine import RayEngine  # noqa: E402
 from neurocoach.experiments.seed000 import learn_compare as lc  # noqa: E402

@@ -176,17 +176,33 @@ def test_carrying_the_ball_costs_50_per_extra_action_and_compute_reward_agrees()
     _check_compute_reward(env, steps)
 
 
-def test_touching_the_jack_is_a_foul():
-    env = PrecisionBallEnv(stage=3, n_opponent=0)
+@pytest.mark.parametrize("ours", [True, False])
+def test_touching_the_jack_is_a_foul(ours):
+    """v0 pays -50 for a foul; the seed's reward (``our_penalties=False``) pays nothing."""
+    env = PrecisionBallEnv(stage=3, n_opponent=0, our_penalties=ours)
     steps = _play(env, [[1.0, 0.0, 0.0]] * 10,
                   options={"red_xy": [1.0, 0.55], "jack_xy": [0.95, 0.75]})
     fouls = [s for s in steps if s[4]["foul_touch"]]
-    assert fouls and all(s[4]["penalty"] <= -50 for s in fouls)
+    assert fouls and all(s[4]["penalty"] == (-50.0 if ours else 0.0) for s in fouls)
     assert all(s[4]["touches"] == 0 for s in steps)
+    _check_compute_reward(env, steps)
 
 
-def test_a_ball_off_the_court_ends_the_episode_paying_for_every_step_left():
-    env = PrecisionBallEnv(stage=3, n_opponent=0)
+def test_the_seed_s_reward_keeps_the_repeated_touch_penalty():
+    env = PrecisionBallEnv(stage=3, n_opponent=0, our_penalties=False)
+    steps = _play(env, [[0.25, 0.0, 0.0]] * 24,
+                  options={"red_xy": [0.95, 0.75], "jack_xy": [1.8, 1.1]})
+    assert any(s[4]["repeat_touch"] for s in steps)
+    for _, reward, _, _, info in steps:
+        assert info["penalty"] == (-50.0 if info["repeat_touch"] else 0.0)
+    with pytest.raises(InputError, match="our_penalties"):
+        PrecisionBallEnv(stage=3, our_penalties="no")
+
+
+@pytest.mark.parametrize("ours", [True, False])
+def test_a_ball_off_the_court_ends_the_episode_paying_for_every_step_left(ours):
+    """v0 pays -1 per action left; the seed's reward ends the episode without it."""
+    env = PrecisionBallEnv(stage=3, n_opponent=0, our_penalties=ours)
     env.reset(seed=0, options={"red_xy": [0.95, 0.95], "jack_xy": [1.8, 0.4]})
     r = env.sim.radii[1]
     plan = _Plan([np.array([0.95, 0.95 - r - 0.0149 - 0.003, 0.4 + r])], np.array([0.0, 1.0, 0.0]))
@@ -200,10 +216,11 @@ def test_a_ball_off_the_court_ends_the_episode_paying_for_every_step_left():
     assert not env.sim.on_court()[1]
     left = env.time_limit_steps - len(steps)
     assert left > 0
-    touch_penalty = -50.0 * (int(info["repeat_touch"]) + int(info["foul_touch"]))
-    assert info["penalty"] == pytest.approx(-left + touch_penalty)
+    touch_penalty = -50.0 * (int(info["repeat_touch"]) + int(info["foul_touch"]) * ours)
+    assert info["penalty"] == pytest.approx(-left * ours + touch_penalty)
     assert reward == pytest.approx(-1.0 + info["penalty"])
-    assert sum(s[1] for s in steps) <= -env.time_limit_steps
+    if ours:
+        assert sum(s[1] for s in steps) <= -env.time_limit_steps
     _check_compute_reward(env, steps)
 
 

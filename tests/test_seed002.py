@@ -544,3 +544,36 @@ def test_the_progress_of_a_run_ends_at_its_total(tmp_path):
                        n_eval_episodes=1, n_final_episodes=1, checkpoint_freq=1000,
                        advance=told.append)
     assert result["timesteps"] > 161 and sum(told) == 161
+
+
+def test_the_seed_reward_ablation_trains_without_our_penalties_and_is_tested_on_v0(
+        tmp_path, monkeypatch):
+    """Issue 23 item 4's first ablation: ``ddpg_her_seed_reward`` is ``ddpg_her`` whose
+    training envs drop the foul and out-of-court penalties; its test env keeps them."""
+    from neurocoach.experiments.seed002 import agents, train
+    from neurocoach.world.precision_ball.env import PrecisionBallEnv
+
+    settings = cfg.algorithm_settings("ddpg_her_seed_reward", "small")
+    base = cfg.algorithm_settings("ddpg_her", "small")
+    assert {k: v for k, v in settings.items() if k != "train_our_penalties"} == base
+    made = {}
+    real_vec, real_env = agents.make_vec_env, train.PrecisionBallEnv
+
+    def vec(*args, **kwargs):
+        venv = real_vec(*args, **kwargs)
+        made["train"] = venv.get_attr("our_penalties")
+        return venv
+
+    def env(**kwargs):
+        made.setdefault("test", []).append(kwargs.get("our_penalties", True))
+        return real_env(**kwargs)
+
+    monkeypatch.setattr(agents, "make_vec_env", vec)
+    monkeypatch.setattr(train, "PrecisionBallEnv", env)
+    spec = RunSpec("ddpg_her_seed_reward", 3, "default:0.1", 0)
+    train_run(spec, tmp_path / spec.run_id, algo_class="BaselinesDDPG", her=True,
+              settings=dict(settings, net_arch=[16, 16]), total_timesteps=200, rng_seed=0,
+              eval_freq=200, n_eval_episodes=1, n_final_episodes=1, checkpoint_freq=1000)
+    assert made["train"] == [False] * int(settings["n_envs"])
+    assert made["test"] == [True]
+    assert PrecisionBallEnv(stage=3).our_penalties  # v0's rules

@@ -203,7 +203,8 @@ def _make_env_fn(kwargs: dict[str, Any], eeg: dict[str, Any] | None,
 
 def make_vec_env(stage: int, condition: str, n_envs: int, seed: int,
                  eeg: dict[str, Any] | None = None,
-                 eeg_seed: np.random.SeedSequence | None = None, subproc: bool = False):
+                 eeg_seed: np.random.SeedSequence | None = None, subproc: bool = False,
+                 env_options: dict[str, Any] | None = None):
     """Training environments: ``n_envs`` PrecisionBall envs in one SB3 VecEnv.
 
     Parameters
@@ -220,10 +221,13 @@ def make_vec_env(stage: int, condition: str, n_envs: int, seed: int,
         Spawns one decoder stream per env.
     subproc : bool
         One process per env (``SubprocVecEnv``) instead of ``DummyVecEnv``.
+    env_options : dict, optional
+        More ``PrecisionBallEnv`` keywords for training (e.g. ``our_penalties``; see
+        :func:`~neurocoach.experiments.seed002.config.train_env_options`).
     """
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    kwargs = env_kwargs(stage, condition)
+    kwargs = {**env_kwargs(stage, condition), **(env_options or {})}
     seeds = (eeg_seed.spawn(n_envs) if eeg_seed is not None else [None] * n_envs)
     fns = [_make_env_fn(kwargs, eeg, s) for s in seeds]
     venv = SubprocVecEnv(fns) if subproc and n_envs > 1 else DummyVecEnv(fns)

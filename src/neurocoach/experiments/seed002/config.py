@@ -42,7 +42,8 @@ from typing import Any
 from neurocoach._validate import InputError
 
 __all__ = ["ALGORITHMS", "ALGORITHM_NAMES", "EEG_ALGORITHMS", "HER_ALGORITHMS", "SIZES",
-           "SMALL_OVERRIDES", "STUDY", "algorithm_settings", "scaled_to_envs"]
+           "SMALL_OVERRIDES", "STUDY", "TRAIN_ENV_SETTINGS", "algorithm_settings",
+           "scaled_to_envs", "train_env_options"]
 
 _BL_HER = "OpenAI Baselines baselines/her/experiment/config.py DEFAULT_PARAMS"
 _BL_PREP = "OpenAI Baselines her/experiment/config.py prepare_params/configure_ddpg"
@@ -135,6 +136,17 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                      "replay_strategy": ("future", _BL_HER + " replay_strategy"),
                      "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
                      "her_copy_info": _HER_INFO},
+    },
+    # issue 23's first ablation: trained on the seed's reward only, tested on v0's
+    "ddpg_her_seed_reward": {
+        "class": "BaselinesDDPG", "her": True,
+        "settings": {**_BASELINES_DDPG,
+                     "replay_strategy": ("future", _BL_HER + " replay_strategy"),
+                     "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
+                     "her_copy_info": _HER_INFO,
+                     "train_our_penalties": (False, _SEED + "'s reward in training: no "
+                                             "foul or out-of-court penalty (ours); test "
+                                             "episodes keep v0's rules")},
     },
     "ddpg_her_demo": {
         "class": "DemoDDPG", "her": True,
@@ -375,6 +387,18 @@ ENV_SETTINGS = ("observe_opponents",)
 def env_options(settings: dict[str, Any] | None) -> dict[str, Any]:
     """The env keyword arguments among an algorithm's settings (:data:`ENV_SETTINGS`)."""
     return {k: settings[k] for k in ENV_SETTINGS if settings and k in settings}
+
+
+#: Settings that change the training environments only (setting -> env keyword):
+#: evaluation and test episodes always play ``neurocoach/PrecisionBall-v0``'s rules.
+TRAIN_ENV_SETTINGS = {"train_our_penalties": "our_penalties"}
+
+
+def train_env_options(settings: dict[str, Any] | None) -> dict[str, Any]:
+    """The training envs' keyword arguments among an algorithm's settings
+    (:data:`TRAIN_ENV_SETTINGS`)."""
+    return {env: settings[k] for k, env in TRAIN_ENV_SETTINGS.items()
+            if settings and k in settings}
 
 
 def env_kwargs(stage: int, condition: str, settings: dict[str, Any] | None = None

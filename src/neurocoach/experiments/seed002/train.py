@@ -284,7 +284,8 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         resumed_from = int(state["timesteps"])
         env_seed += resumed_from  # fresh episodes after the resume
     venv = agents.make_vec_env(spec.stage, spec.condition, n_envs, env_seed, eeg=eeg,
-                               eeg_seed=eeg_seq, subproc=subproc)
+                               eeg_seed=eeg_seq, subproc=subproc,
+                               env_options=cfg.train_env_options(settings))
     if ckpt is not None:
         try:  # sealed, so this user's own files; still, a truncated one is one line
             if settings.get("normalize"):

@@ -60,6 +60,11 @@ Dynamics and reward (seed 002, Section IV)
   -1 for each action left to the time limit to ``info["penalty"]``: ending an episode
   early must not pay better than failing to its end, else with -1 per step the
   quickest way out is to knock a ball off the table.
+* ``our_penalties=False`` (a training-time ablation, issue 23): the seed's reward only.
+  The foul (-50 for touching the jack or a blue ball) and the out-of-court penalty (-1
+  per action left) are ours; without them only the seed's -50 for touching the red
+  ball in a second action stays, and a ball leaving the court still ends the episode.
+  ``neurocoach/PrecisionBall-v0`` keeps both (``True``).
 * ``modified_reward=True`` (stages 2 and 3): the seed's modified reward, success only
   when the red ball is also at least as close to the jack as the opponent's closest
   ball.
@@ -424,8 +429,12 @@ class PrecisionBallEnv(PrecisionBallBase):
                  rolling_resistance: float = ROLLING_RESISTANCE, n_opponent: int = 2,
                  modified_reward: bool = False, time_limit_steps: int = TIME_LIMIT_STEPS,
                  render_mode: str | None = None, width: int = 480, height: int = 480,
-                 observe_opponents: bool = False) -> None:
+                 observe_opponents: bool = False, our_penalties: bool = True) -> None:
         self.stage = check_stage(stage)
+        if not isinstance(our_penalties, (bool, np.bool_)):
+            raise InputError(f"our_penalties must be True or False; got {our_penalties!r}.",
+                             parameter="our_penalties")
+        self.our_penalties = bool(our_penalties)
         n_opponent = check_int("n_opponent", n_opponent, min_value=0, max_value=4)
         if observe_opponents and n_opponent == 0:
             raise InputError("observe_opponents needs opponent balls; got n_opponent=0 "
@@ -442,7 +451,8 @@ class PrecisionBallEnv(PrecisionBallBase):
                             "rolling_resistance": float(rolling_resistance),
                             "n_opponent": n_opponent, "modified_reward": self.modified_reward,
                             "time_limit_steps": self.time_limit_steps,
-                            "observe_opponents": bool(observe_opponents)}
+                            "observe_opponents": bool(observe_opponents),
+                            "our_penalties": self.our_penalties}
         self._setup(config, render_mode, width, height, observe_opponents)
         radii = self.sim.radii
         red_r = float(radii[self._active_red])
@@ -516,6 +526,8 @@ class PrecisionBallEnv(PrecisionBallBase):
         touched = self.sim.act(a * MAX_GRIPPER_STEP_M)
         self._steps += 1
         penalty, repeat, foul = self._touch_penalty(touched)
+        if foul and not self.our_penalties:  # keep the seed's repeated-touch -50 only
+            penalty = REPEAT_TOUCH_PENALTY * int(repeat)
         obs, pos, on = self._observation()
         opp = self._opponent_positions(pos, on)
         success = bool(self._goal_met(obs["achieved_goal"], obs["desired_goal"], opp))
@@ -524,7 +536,8 @@ class PrecisionBallEnv(PrecisionBallBase):
         out = not bool(on[0] and on[self._active_red] and on[self.sim.blue].all())
         if out and not terminated:
             terminated = True
-            penalty -= float(self.time_limit_steps - self._steps)
+            if self.our_penalties:
+                penalty -= float(self.time_limit_steps - self._steps)
         truncated = not terminated and self._steps >= self.time_limit_steps
         info = {
             "is_success": float(success), "distance": self._surface_gap(obs),

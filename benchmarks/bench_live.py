@@ -22,12 +22,17 @@ larger chunks, and the wait for a chunk is the lab's, not the loop's. The figure
 real-time run: ``--speed 1 --trials 170 --paradigms seed000`` (about 10 minutes).
 Latencies are measured on the local LSL clock; the machine's load moves them (run
 nothing else meanwhile). Nothing here is a test.
+
+4. The soak, in the same run: the stream time the sessions played, the samples
+   received against those the lab stamped over that span (the lab drops none, so any
+   difference is lost), the gaps and NaN samples the buffer saw, the faults reported,
+   and this process's resident memory sampled every 5 s, with its least-squares trend
+   per hour of stream time. Seed 000's 5,000 trials at x50 are about 14 h of stream.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import tempfile
@@ -89,39 +94,125 @@ def decision_alone(n_calls: int = 2000) -> None:
     print(f"ErrP decision alone (seed 000's window, our detector): {_percentiles(times)}")
 
 
-def whole_loop(paradigm: str, trials: int, speed: float, floor_ms: float) -> None:
+class _Memory:
+    """This process's resident memory, sampled every ``every_s`` seconds in a thread."""
+
+    def __init__(self, every_s: float = 5.0) -> None:
+        import threading
+
+        import psutil
+
+        self._process = psutil.Process()
+        self.samples: list[tuple[float, float]] = []  # (wall s, RSS MB)
+        self._stop = threading.Event()
+        self._every_s = every_s
+        self._start = time.perf_counter()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.wait(self._every_s):
+            self.samples.append((time.perf_counter() - self._start,
+                                 self._process.memory_info().rss / 2**20))
+
+    def stop(self) -> list[tuple[float, float]]:
+        self._stop.set()
+        self._thread.join()
+        return self.samples
+
+
+def one_session(paradigm: str, trials: int, speed: float, seed: int) -> tuple[dict, dict]:
+    """One virtual-lab session, run in this process; its ``live.json`` and its stream's
+    accounting, with this process's memory sampled meanwhile."""
     from neurocoach.bci.live.config import LabConfig
     from neurocoach.experiments.live.session import LiveSession
 
     lab = subprocess.Popen([sys.executable, "-m", "neurocoach", "live", "virtual-lab",
                             "--paradigm", paradigm, "--trials", str(trials), "--speed",
-                            str(speed)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            str(speed), "--seed", str(seed)], stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
     try:
         with tempfile.TemporaryDirectory() as tmp:
             run_dir = Path(tmp) / "run"
             run_dir.mkdir()
             config = LabConfig(paradigm, online_trials=trials, stream_timeout_s=30.0)
+            session = LiveSession(run_dir, config, seed, record=False)
+            memory = _Memory()
             start = time.perf_counter()
-            result = LiveSession(run_dir, config, 0, record=False).run()
+            result = session.run()
             wall = time.perf_counter() - start
-            (Path(tmp) / "live.json").write_text(json.dumps(result))
+            buf = session.buffer
+            # the lab stamps its samples on the stream's own clock, at the nominal rate:
+            # the samples that span should hold, against those received
+            span_s = (buf.last_stamp - buf.first_stamp) if buf.n_received else 0.0
+            expected = int(round(span_s / buf.interval_s)) + 1 if buf.n_received else 0
+            stream = {"wall_s": wall, "stream_s": span_s, "received": buf.n_received,
+                      "expected": expected, "gaps": buf.n_gaps, "bad": buf.n_bad,
+                      "rss": memory.stop()}
     finally:
         try:
             lab.wait(timeout=30)  # it ends on the session's "complete"
         except subprocess.TimeoutExpired:  # a lab that fell behind
             lab.kill()
             lab.wait()
-    online = [t for t in result["trials"] if t["phase"] == "online" and not t["excluded"]]
-    lat = [t["latency_ms"] for t in online if t["latency_ms"] is not None]
-    own = [t["processing_ms"] for t in online if t.get("processing_ms") is not None]
-    excluded = sum(t["excluded"] for t in result["trials"] if t["phase"] == "online")
-    met = np.mean([bool(t["deadline_met"]) for t in online]) if online else float("nan")
+    return result, stream
+
+
+def _in_child(function, *args):
+    """``function(*args)`` in a fresh process: no session's streams outlive it to meet
+    the next session's lab."""
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    with ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn")) as pool:
+        return pool.submit(function, *args).result()
+
+
+def whole_loop(paradigm: str, trials: int, speed: float, floor_ms: float) -> None:
+    """Sessions one after another (seeds 0, 1, ..., each in a fresh process) until
+    ``trials`` online trials were decided: seed 000's is one session; seed 001's ends
+    when its learner commits."""
+    lat, own, met, excluded, sessions, faults = [], [], [], 0, 0, 0
+    streams = []
+    start = time.perf_counter()
+    while len(lat) < trials:
+        result, stream = _in_child(one_session, paradigm, trials - len(lat), speed, sessions)
+        sessions += 1
+        streams.append(stream)
+        faults += len(result["faults"])
+        online = [t for t in result["trials"] if t["phase"] == "online" and not t["excluded"]]
+        lat += [t["latency_ms"] for t in online if t["latency_ms"] is not None]
+        own += [t["processing_ms"] for t in online if t.get("processing_ms") is not None]
+        met += [bool(t["deadline_met"]) for t in online]
+        excluded += sum(t["excluded"] for t in result["trials"] if t["phase"] == "online")
+        if not online:
+            break  # a session that decided nothing would loop for ever
+    wall = time.perf_counter() - start
     p50 = np.percentile(lat, 50) if lat else float("nan")
-    print(f"{paradigm} loop at x{speed:g}, {len(online)} decided online trials "
-          f"({excluded} excluded) in {wall:.0f} s: {_percentiles(lat)}; deadlines met "
-          f"{met:.3f}; p50 / transport p50 = {p50 / floor_ms:.1f}")
+    print(f"{paradigm} loop at x{speed:g}, {len(lat)} decided online trials ({excluded} "
+          f"excluded) in {sessions} session(s), {wall:.0f} s: {_percentiles(lat)}; deadlines "
+          f"met {np.mean(met) if met else float('nan'):.4f}; p50 / transport p50 = "
+          f"{p50 / floor_ms:.1f}")
     print(f"  of which the loop's own part (the window's last sample pulled to the "
           f"decision pushed): {_percentiles(own)}")
+    stream_h = sum(s["stream_s"] for s in streams) / 3600
+    lost = sum(max(0, s["expected"] - s["received"]) for s in streams)
+    print(f"  stream: {stream_h:.2f} h of stream time, {sum(s['received'] for s in streams)} "
+          f"samples received of {sum(s['expected'] for s in streams)} stamped, {lost} lost, "
+          f"{sum(s['gaps'] for s in streams)} gaps, {sum(s['bad'] for s in streams)} NaN; "
+          f"{faults} faults reported")
+    longest = max(streams, key=lambda s: s["stream_s"])
+    rss = longest["rss"]
+    if len(rss) >= 3:
+        t_h = np.array([w for w, _ in rss]) * speed / 3600  # stream hours, as the lab plays
+        mb = np.array([m for _, m in rss])
+        half = t_h >= t_h[-1] / 2
+        slope = np.polyfit(t_h, mb, 1)[0]
+        late = np.polyfit(t_h[half], mb[half], 1)[0] if half.sum() >= 3 else float("nan")
+        print(f"  memory of the longest session's process ({longest['stream_s'] / 3600:.2f} h "
+              f"of stream; RSS every 5 s): {mb[0]:.0f} MB at the first sample, "
+              f"{mb.max():.0f} MB max, {mb[-1]:.0f} MB at the end; trend {slope:+.2f} MB per "
+              f"stream hour over all {len(mb)} samples, {late:+.2f} over the second half")
 
 
 def main() -> None:

@@ -25,6 +25,8 @@ def test_windows_in_any_chunking_equal_the_samples_pushed():
             buf.extend(x[i:i + chunk], t[i:i + chunk])
         assert buf.n_received == 1000 and buf.n_gaps == 0
         np.testing.assert_array_equal(buf.window(250, 100), x[250:350].T)
+        # the span received (what a soak counts lost samples against), past the ring
+        assert (buf.first_stamp, buf.last_stamp) == (t[0], t[-1])
 
 
 def test_index_at_finds_the_nearest_sample_whatever_a_small_clock_offset():

@@ -54,6 +54,7 @@ class SampleBuffer:
         self.n_received = 0  # running index of the next sample
         self.n_gaps = 0
         self.n_bad = 0
+        self.first_stamp: float | None = None  # of the first sample received
         self.last_stamp: float | None = None
 
     # ------------------------------------------------------------------ filling
@@ -89,6 +90,8 @@ class SampleBuffer:
             self.n_received += stop - start
         self.n_gaps += int(gap.sum())
         self.n_bad += int(bad.sum())
+        if self.first_stamp is None:
+            self.first_stamp = float(stamps[0])
         self.last_stamp = float(stamps[-1])
 
     # ------------------------------------------------------------------ reading

@@ -176,6 +176,7 @@ def whole_loop(paradigm: str, trials: int, speed: float, floor_ms: float) -> Non
     streams = []
     start = time.perf_counter()
     while len(lat) < trials:
+        before = len(lat)
         result, stream = _in_child(one_session, paradigm, trials - len(lat), speed, sessions)
         sessions += 1
         streams.append(stream)
@@ -185,7 +186,7 @@ def whole_loop(paradigm: str, trials: int, speed: float, floor_ms: float) -> Non
         own += [t["processing_ms"] for t in online if t.get("processing_ms") is not None]
         met += [bool(t["deadline_met"]) for t in online]
         excluded += sum(t["excluded"] for t in result["trials"] if t["phase"] == "online")
-        if not online:
+        if len(lat) == before:
             break  # a session that decided nothing would loop for ever
     wall = time.perf_counter() - start
     p50 = np.percentile(lat, 50) if lat else float("nan")

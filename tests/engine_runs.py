@@ -11,9 +11,10 @@ SEED001_ARGS = ["--runs", "5", "--no-simulation", "--seed", "3"]
 
 
 def seed002_config() -> s2.Seed002Config:
-    """Two DDPG+HER runs (two seeds) of 200 steps at stage 1: two jobs."""
+    """Three DDPG+HER runs (three seeds) of 200 steps at stage 1: three jobs, one more
+    than the test cluster's two CPUs, so a stop after the first leaves one unstarted."""
     return s2.Seed002Config.preset("small", algorithms=["ddpg_her"], stages=[1], eeg=False,
-                                   gif=False, total_timesteps=200, n_seeds=2)
+                                   gif=False, total_timesteps=200, n_seeds=3)
 
 
 def compare_config():

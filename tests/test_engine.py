@@ -5,8 +5,8 @@ network namespace that holds only the loopback interface (``unshare -n``, then `
 set lo up``): outside one, Ray would advertise the machine's network address. Each of
 the three studies an engine can spread (seed 002's runs, ``learn compare``'s parts, seed
 001's participants) runs there (``tests/ray_session.py``), seed 002's and the
-comparison's stopped part-way and resumed by the command under Ray, and each results file
-is compared with the one the local engine writes here.
+comparison's also stopped part-way and resumed by the command under Ray, and each results
+file is compared with the one the local engine writes here.
 """
 
 from __future__ import annotations
@@ -88,14 +88,15 @@ def _read(path: Path):
 def _can_unshare() -> str | None:
     if shutil.which("unshare") is None or shutil.which("ip") is None:
         return "needs unshare and ip (util-linux, iproute2)"
-    probe = subprocess.run(["unshare", "-n", "ip", "link", "set", "lo", "up"],
-                           capture_output=True, text=True)
+    probe = subprocess.run(["unshare", "-n", "-p", "-f", "-m", "--mount-proc", "--kill-child",
+                            "ip", "link", "set", "lo", "up"], capture_output=True, text=True)
     return None if probe.returncode == 0 else f"unshare -n is not allowed here: {probe.stderr}"
 
 
 @pytest.fixture(scope="module")
 def ray_runs(tmp_path_factory):
-    """Every study run as Ray tasks on a two-CPU cluster on loopback (``ray_session.py``)."""
+    """Every study run as Ray tasks on a two-CPU cluster on loopback (``ray_session.py``),
+    in a network and PID namespace of its own."""
     reason = _can_unshare()
     try:
         import ray  # noqa: F401
@@ -113,35 +114,51 @@ def ray_runs(tmp_path_factory):
     ray = Path(sys.executable).with_name("ray")
     script = (
         "set -e; ip link set lo up; "
+        f"trap '{ray} stop --grace-period 1 > /dev/null 2>&1' EXIT; "
         f"{ray} start --head --node-ip-address 127.0.0.1 --port 6399 --num-cpus 2 "
         f"--include-dashboard false --disable-usage-stats --temp-dir {base / 'ray'} "
         "> /dev/null; "
-        f"trap '{ray} stop --grace-period 1 > /dev/null 2>&1' EXIT; "
         f"{sys.executable} {HERE / 'ray_session.py'} {out} 127.0.0.1:6399")
     env = {**os.environ, "RAY_AUTH_TOKEN_PATH": str(token), "RAY_USAGE_STATS_ENABLED": "0"}
-    done = subprocess.run(["unshare", "-n", "bash", "-c", script], env=env,
+    # its own network (loopback only) and its own processes: `ray stop` sees this
+    # cluster alone, and whatever is left dies with the namespace (--kill-child)
+    done = subprocess.run(["unshare", "-n", "-p", "-f", "-m", "--mount-proc",
+                           "--kill-child", "bash", "-c", script], env=env,
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    assert json.loads((out / "exit_codes.json").read_text()) == {
-        "seed002 --resume": 0, "seed001": 0, "learn compare --resume": 0}
+    codes = json.loads((out / "exit_codes.json").read_text())
+    worker_error = codes.pop("worker error")
+    assert codes == {"seed002 --resume": 0, "seed001": 0, "learn compare --resume": 0}
+    assert worker_error.startswith("InputError: ") and "shared" in worker_error, worker_error
     return out
 
 
-def test_seed002_stopped_and_resumed_under_ray_writes_the_local_results(ray_runs, tmp_path):
+def test_seed002_under_ray_writes_the_local_results_and_a_stopped_one_resumes(ray_runs,
+                                                                               tmp_path):
     local = new_run_dir(tmp_path / "local", s2.KIND, resumable=True)
     s2.run(local, seed002_config(), 3)
     there = ray_runs / "seed002"
     assert _read(there / "seed002.json") == _read(local / "seed002.json")
+    for result in sorted((local / "runs").glob("*/result.json")):
+        assert _read(there / result.relative_to(local)) == _read(result)
     ran = json.loads((there / "seed002.json").read_text())["engine"]
     assert ran == {"name": "ray", "address": "127.0.0.1:6399", "workers": 2}
-    # the run that had finished at the stop was read back, not trained again
-    finished = json.loads((there / "finished_at_stop.json").read_text())
-    assert finished
+    # stopped as the first result came back: the runs finished then were read back, not
+    # trained again; at least one had not (three jobs on two CPUs) and the resume
+    # trained it. A run stopped after its last checkpoint continues from it, which need
+    # not give the uninterrupted numbers (train.py); one that restarted does give them.
+    stopped = ray_runs / "seed002-stopped"
+    finished = json.loads((stopped / "finished_at_stop.json").read_text())
+    assert 1 <= len(finished) < len(s2.plan_runs(seed002_config()))
     for name, mtime_ns in finished.items():
-        assert (there / name).stat().st_mtime_ns == mtime_ns
-    for result in sorted((there / "runs").glob("*/result.json")):
-        twin = local / result.relative_to(there)
-        assert _read(result) == _read(twin)
+        assert (stopped / name).stat().st_mtime_ns == mtime_ns
+    results = sorted((stopped / "runs").glob("*/result.json"))
+    assert len(results) == len(s2.plan_runs(seed002_config()))
+    for result in results:
+        data = json.loads(result.read_text())
+        if data["resumed_from"] is None:
+            assert _read(result) == _read(local / result.relative_to(stopped))
+    assert json.loads((stopped / "seed002.json").read_text())["results"][0]["seeds"] == 3
 
 
 def test_learn_compare_under_ray_uninterrupted_and_resumed_writes_the_local_results(
@@ -158,6 +175,18 @@ def test_seed001_under_ray_writes_the_local_results(ray_runs, tmp_path):
     assert main(["experiment", "seed001", *SEED001_ARGS, "--out", str(tmp_path / "l")]) == 0
     assert _read(ray_runs / "seed001" / "seed001.json") == _read(tmp_path / "l" /
                                                                    "seed001.json")
+
+
+def test_a_worker_that_runs_other_code_refuses_the_job():
+    from neurocoach import engine as eng
+
+    here = eng._this_code()
+    assert eng._checked_call(here, _square_and_pid, 3)[0] == 9
+    other = ("0.0.1", "f" * 64)
+    with pytest.raises(InputError, match=r"runs neurocoach .* this command 0\.0\.1 "
+                                         r"\(source ffffffffffff\)"):
+        eng._checked_call(other, _square_and_pid, 3)
+    assert here[1] == eng._this_code()[1] and len(here[1]) == 64
 
 
 def test_ray_engine_without_ray_says_how_to_install_it(monkeypatch):

@@ -201,7 +201,8 @@ def test_the_seed_s_reward_keeps_the_repeated_touch_penalty():
 
 @pytest.mark.parametrize("ours", [True, False])
 def test_a_ball_off_the_court_ends_the_episode_paying_for_every_step_left(ours):
-    """v0 pays -1 per action left; the seed's reward ends the episode without it."""
+    """v0 ends the episode and pays -1 per action left; the seed's reward plays on to the
+    time limit at -1 per action: both cost what failing to the end costs."""
     env = PrecisionBallEnv(stage=3, n_opponent=0, our_penalties=ours)
     env.reset(seed=0, options={"red_xy": [0.95, 0.95], "jack_xy": [1.8, 0.4]})
     r = env.sim.radii[1]
@@ -211,16 +212,20 @@ def test_a_ball_off_the_court_ends_the_episode_paying_for_every_step_left(ours):
         steps.append(env.step(plan.action(env)))
         if steps[-1][2] or steps[-1][3]:
             break
-    obs, reward, term, trunc, info = steps[-1]
-    assert term and not trunc and info["out_of_court"]
-    assert not env.sim.on_court()[1]
-    left = env.time_limit_steps - len(steps)
-    assert left > 0
+    out = [i for i, s in enumerate(steps) if s[4]["out_of_court"]]
+    assert out and not env.sim.on_court()[1]
+    obs, reward, term, trunc, info = steps[out[0]]
     touch_penalty = -50.0 * (int(info["repeat_touch"]) + int(info["foul_touch"]) * ours)
-    assert info["penalty"] == pytest.approx(-left * ours + touch_penalty)
-    assert reward == pytest.approx(-1.0 + info["penalty"])
     if ours:
-        assert sum(s[1] for s in steps) <= -env.time_limit_steps
+        assert term and not trunc and out[0] == len(steps) - 1
+        left = env.time_limit_steps - len(steps)
+        assert left > 0
+        assert info["penalty"] == pytest.approx(-left + touch_penalty)
+    else:
+        assert len(steps) == env.time_limit_steps and steps[-1][3] and not steps[-1][2]
+        assert info["penalty"] == pytest.approx(touch_penalty)
+    assert reward == pytest.approx(-1.0 + info["penalty"])
+    assert sum(s[1] for s in steps) <= -env.time_limit_steps
     _check_compute_reward(env, steps)
 
 

@@ -67,6 +67,10 @@ class Engine(Protocol):
     def close(self) -> None:
         """Release the workers (a pool's processes, this client's Ray connection)."""
 
+    def __enter__(self) -> Engine: ...
+
+    def __exit__(self, *exc: object) -> None: ...
+
 
 class LocalEngine:
     """Runs jobs in this process (``n_jobs=1``) or in ``n_jobs`` forked worker processes.
@@ -125,18 +129,25 @@ class LocalEngine:
 
 
 @functools.cache
-def _this_code() -> tuple:
-    from neurocoach.store.run_dir import code_version
+def _this_code() -> tuple[str, str]:
+    """neurocoach's version and a SHA-256 of its ``.py`` files (paths and contents): two
+    processes with the same pair run the same code, edits not yet committed included."""
+    import hashlib
+    from pathlib import Path
 
-    code = code_version()
-    return (code["neurocoach"], code["git_commit"], code["git_dirty"])
+    import neurocoach
+
+    root = Path(neurocoach.__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    return neurocoach.__version__, digest.hexdigest()
 
 
 def _code_label(code: tuple) -> str:
-    version, commit, dirty = code
-    if commit is None:
-        return version
-    return f"{version}+{commit[:12]}{'-dirty' if dirty else ''}"
+    version, digest = code
+    return f"{version} (source {digest[:12]})"
 
 
 def _checked_call(expected: tuple, function: Callable[..., Any], *args: Any
@@ -159,14 +170,20 @@ class RayEngine:
     ----------
     address : str, optional
         The cluster's address (``host:port`` of ``ray start --head``, ``auto``, or a
-        ``ray://`` client address). None starts a Ray instance on this machine, which
-        ends with this engine.
+        ``ray://`` client address). None starts a new Ray instance on this machine (never
+        one already running), which ends with this engine.
 
     Raises
     ------
     InputError
         Ray is not installed, or no cluster answers at ``address``, or it refused this
-        client's token.
+        client's token, or Ray failed to start or connect.
+
+    Notes
+    -----
+    A task runs once (``max_retries=0``): a worker that dies fails the run with one line,
+    and ``--resume`` continues it. Workers' log records stay in Ray's session logs
+    (``/tmp/ray/session_*/logs`` on each node), not in the run's ``run.log``.
     """
 
     name = "ray"
@@ -177,6 +194,7 @@ class RayEngine:
                                     or any(c.isspace() for c in address)):
             raise InputError(f"--address must be a Ray cluster address such as "
                              f"127.0.0.1:6379; got {address!r}.", parameter="address")
+        _check_reachable(address)  # before Ray, which would wait minutes on a silent port
         try:
             import ray
         except ImportError:
@@ -186,24 +204,28 @@ class RayEngine:
         self.address = address
         self._owns = not ray.is_initialized()
         if self._owns:
-            _check_reachable(address)
             os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # nothing leaves the lab
             try:
-                ray.init(address=address, log_to_driver=False, include_dashboard=False,
-                         logging_level=logging.WARNING)
+                # "local": a new instance of our own, never a cluster found on the machine
+                ray.init(address=address or "local", log_to_driver=False,
+                         include_dashboard=False, logging_level=logging.WARNING)
+            except ray.exceptions.AuthenticationError as err:  # a ConnectionError too
+                raise InputError(f"--address {address}: the cluster refused this client "
+                                 f"({_first_line(err)}); give it the cluster's token "
+                                 "(RAY_AUTH_TOKEN_PATH).", parameter="address") from None
             except ConnectionError as err:
                 raise InputError(f"--address {address}: no Ray cluster answers there "
                                  f"({_first_line(err)}); start one with `ray start --head` "
-                                 "or check the address.") from None
-            except Exception as err:  # Ray's authentication error has no stable base
-                if "auth" not in type(err).__name__.lower():
-                    raise
-                raise InputError(f"--address {address}: the cluster refused this client "
-                                 f"({_first_line(err)}); give it the cluster's token "
-                                 "(RAY_AUTH_TOKEN_PATH).") from None
+                                 "or check the address.", parameter="address") from None
+            except (RuntimeError, ValueError) as err:  # e.g. another Ray version there
+                raise InputError(f"--engine ray: Ray did not start or connect "
+                                 f"({_first_line(err)}).", parameter="address") from None
         self._remote = ray.remote(_checked_call)
         self._code = _this_code()
+        nodes = [n for n in ray.nodes() if n.get("Alive")]
         self._workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        self._largest_node_cpus = max([int(n.get("Resources", {}).get("CPU", 0))
+                                       for n in nodes] or [self._workers])
 
     @property
     def workers(self) -> int:
@@ -211,46 +233,57 @@ class RayEngine:
 
     def imap(self, function: Callable[..., Any], jobs: Sequence[tuple], *,
              num_cpus: float = 1) -> Iterator[Any]:
+        if num_cpus > self._largest_node_cpus:
+            raise InputError(f"a job needs {num_cpus:g} CPUs and the cluster's largest node "
+                             f"has {self._largest_node_cpus}: add a larger node or lower "
+                             "--n-envs.", parameter="n_envs")
+        return self._run(function, list(jobs), num_cpus)
+
+    def _run(self, function: Callable[..., Any], jobs: list[tuple], num_cpus: float
+             ) -> Iterator[Any]:
         ray = self._ray
-        jobs = list(jobs)
+        # no retries: a task whose worker died is an error to report, not a run to redo
+        # quietly (a run continued from its checkpoint need not give the same numbers)
+        remote = self._remote.options(num_cpus=num_cpus, max_retries=0)
         # an argument that many jobs share (a context, the measured tables) goes into
         # the object store once, not once per task
-        shared: dict[int, Any] = {}
         counts: dict[int, int] = {}
         for job in jobs:
             for arg in job:
                 counts[id(arg)] = counts.get(id(arg), 0) + 1
-        remote = self._remote.options(num_cpus=num_cpus)
-        refs = []
-        for job in jobs:
-            args = []
-            for arg in job:
-                if counts[id(arg)] > 1 and not isinstance(arg, (int, float, str, bool,
-                                                                type(None))):
-                    if id(arg) not in shared:
-                        shared[id(arg)] = ray.put(arg)
-                    args.append(shared[id(arg)])
-                else:
-                    args.append(arg)
-            refs.append(remote.remote(self._code, function, *args))
-        return self._results(refs)
-
-    def _results(self, refs: list) -> Iterator[Any]:
-        ray = self._ray
+        shared: dict[int, Any] = {}
+        refs: list = []
         done = 0
         try:
+            for job in jobs:
+                args = []
+                for arg in job:
+                    if counts[id(arg)] > 1 and not isinstance(arg, (int, float, str, bool,
+                                                                    type(None))):
+                        if id(arg) not in shared:
+                            shared[id(arg)] = ray.put(arg)
+                        args.append(shared[id(arg)])
+                    else:
+                        args.append(arg)
+                refs.append(remote.remote(self._code, function, *args))
             for ref in refs:
                 try:
-                    yield ray.get(ref)
+                    result = ray.get(ref)
                 except ray.exceptions.RayTaskError as err:
                     cause = err.cause
                     if isinstance(cause, InputError):
                         raise InputError(str(cause), parameter=cause.parameter) from None
                     raise cause if isinstance(cause, BaseException) else err
+                except ray.exceptions.RayError as err:  # a worker or node died, OOM, ...
+                    raise InputError(f"a Ray task failed ({type(err).__name__}: "
+                                     f"{_first_line(err)}); what finished is kept: resume "
+                                     "the run (--resume DIR) once the cluster is "
+                                     "healthy.") from None
                 done += 1
+                yield result
         finally:
             for ref in refs[done:]:  # the caller stopped or failed: nothing runs for nobody
-                ray.cancel(ref, force=True)
+                ray.cancel(ref)  # force=True can trip a check in Ray 2.61's core worker
 
     def describe(self) -> dict[str, Any]:
         return {"name": self.name, "address": self.address, "workers": self.workers}
@@ -283,7 +316,8 @@ def _check_reachable(address: str | None, timeout_s: float = 5.0) -> None:
             pass
     except OSError as err:
         raise InputError(f"--address {address}: no Ray cluster answers there ({err}); start "
-                         "one with `ray start --head` or check the address.") from None
+                         "one with `ray start --head` or check the address.",
+                         parameter="address") from None
 
 
 def _first_line(err: BaseException) -> str:
@@ -304,6 +338,6 @@ def make_engine(name: str = "local", *, address: str | None = None,
     if name == "local":
         if address is not None:
             raise InputError(f"--address {address} needs --engine ray (a local run uses "
-                             "this machine's processes).")
+                             "this machine's processes).", parameter="address")
         return LocalEngine(n_jobs)
     return RayEngine(address)

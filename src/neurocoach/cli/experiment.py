@@ -93,7 +93,8 @@ def seed001(
         config = s1.Seed001Config.preset(size, runs=n_runs, participants=participants,
                                          simulate=simulation, sim_target=sim_target,
                                          chosen_baskets=chosen_baskets,
-                                         decoder_path=None if decoder is None else str(decoder))
+                                         decoder_path=None if decoder is None
+                                         else str(decoder.resolve()))
     if decoder is not None:
         from neurocoach.experiments.seed001.simulation import load_trained_decoder
 

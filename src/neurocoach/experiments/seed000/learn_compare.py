@@ -445,7 +445,8 @@ class GridTables:
 
 
 def _workers(engine: Engine | None, config: CompareConfig) -> int:
-    return config.n_jobs if engine is None else engine.workers
+    """Parts to split the states into: one per worker, no part empty."""
+    return min(N_STATES, config.n_jobs if engine is None else engine.workers)
 
 
 def _parallel(engine: Engine | None, function, jobs: list[tuple]) -> list:
@@ -829,6 +830,7 @@ def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints:
     grid = config.grid
     own = engine is None
     engine = LocalEngine(config.n_jobs) if own else engine
+    where = engine.describe()
     try:
         t0 = time.perf_counter()
         tables = _measured_tables(grid, config, rng_seed, engine, checkpoints)
@@ -894,7 +896,7 @@ def _compare(directory: Path, config: CompareConfig, rng_seed: int, checkpoints:
         "channels": _channels(config, eeg),
         "deep": _deep_settings(config, specs),
         "timing_s": timing,
-        "engine": engine.describe(),
+        "engine": where,
         "rng_seed": rng_seed,
         "config": config.to_dict(),
         "versions": rd.versions(),

@@ -105,6 +105,12 @@ _BASELINES_DDPG: dict[str, tuple[Any, str]] = {
     "test_exploration": (False, _SEED + ": no random actions or noise at test"),
 }
 
+#: Baselines HER's DDPG: ``ddpg_her``'s settings, which its variants extend.
+_BASELINES_DDPG_HER = {**_BASELINES_DDPG,
+                       "replay_strategy": ("future", _BL_HER + " replay_strategy"),
+                       "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
+                       "her_copy_info": _HER_INFO}
+
 ALGORITHMS: dict[str, dict[str, Any]] = {
     "ppo": {
         "class": "PPO", "her": False,
@@ -132,28 +138,19 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
     },
     "ddpg_her": {
         "class": "BaselinesDDPG", "her": True,
-        "settings": {**_BASELINES_DDPG,
-                     "replay_strategy": ("future", _BL_HER + " replay_strategy"),
-                     "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
-                     "her_copy_info": _HER_INFO},
+        "settings": {**_BASELINES_DDPG_HER},
     },
     # issue 23's first ablation: trained on the seed's reward only, tested on v0's
     "ddpg_her_seed_reward": {
         "class": "BaselinesDDPG", "her": True,
-        "settings": {**_BASELINES_DDPG,
-                     "replay_strategy": ("future", _BL_HER + " replay_strategy"),
-                     "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
-                     "her_copy_info": _HER_INFO,
+        "settings": {**_BASELINES_DDPG_HER,
                      "train_our_penalties": (False, _SEED + "'s reward in training: no "
                                              "foul or out-of-court penalty (ours); test "
                                              "episodes keep v0's rules")},
     },
     "ddpg_her_demo": {
         "class": "DemoDDPG", "her": True,
-        "settings": {**_BASELINES_DDPG,
-                     "replay_strategy": ("future", _BL_HER + " replay_strategy"),
-                     "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
-                     "her_copy_info": _HER_INFO,
+        "settings": {**_BASELINES_DDPG_HER,
                      "demo_episodes": (1000, _NAIR + ": demonstrations of the physics "
                                        "oracle (Nair et al. used 100 for stacking)"),
                      "demo_batch_size": (128, _NAIR + ": 128 demonstration samples per "

@@ -541,7 +541,7 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
     """
     import torch  # the rl extra's; the module itself imports without it
 
-    run_dir = Path(run_dir)
+    run_dir = Path(run_dir).resolve()  # a job may run where another directory is current
     plan_path = run_dir / PLAN_FILENAME
     if resume:
         if (run_dir / RESULTS_FILENAME).exists():

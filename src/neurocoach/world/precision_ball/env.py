@@ -61,10 +61,12 @@ Dynamics and reward (seed 002, Section IV)
   early must not pay better than failing to its end, else with -1 per step the
   quickest way out is to knock a ball off the table.
 * ``our_penalties=False`` (a training-time ablation, issue 23): the seed's reward only.
-  The foul (-50 for touching the jack or a blue ball) and the out-of-court penalty (-1
-  per action left) are ours; without them only the seed's -50 for touching the red
-  ball in a second action stays, and a ball leaving the court still ends the episode.
-  ``neurocoach/PrecisionBall-v0`` keeps both (``True``).
+  The foul (-50 for touching the jack or a blue ball) and the end of the episode when a
+  ball leaves the court, with its -1 per action left, are ours; without them only the
+  seed's -50 for touching the red ball in a second action stays, and an episode whose
+  ball left the court plays on to its time limit at -1 per action (ending it early
+  without the penalty would pay better than failing). ``neurocoach/PrecisionBall-v0``
+  keeps both (``True``).
 * ``modified_reward=True`` (stages 2 and 3): the seed's modified reward, success only
   when the red ball is also at least as close to the jack as the opponent's closest
   ball.
@@ -534,10 +536,9 @@ class PrecisionBallEnv(PrecisionBallBase):
         self._hold = self._hold + 1 if success else 0
         terminated = self._hold >= HOLD_ACTIONS
         out = not bool(on[0] and on[self._active_red] and on[self.sim.blue].all())
-        if out and not terminated:
+        if out and not terminated and self.our_penalties:
             terminated = True
-            if self.our_penalties:
-                penalty -= float(self.time_limit_steps - self._steps)
+            penalty -= float(self.time_limit_steps - self._steps)
         truncated = not terminated and self._steps >= self.time_limit_steps
         info = {
             "is_success": float(success), "distance": self._surface_gap(obs),

@@ -96,7 +96,8 @@ def _can_unshare() -> str | None:
 @pytest.fixture(scope="module")
 def ray_runs(tmp_path_factory):
     """Every study run as Ray tasks on a two-CPU cluster on loopback (``ray_session.py``),
-    in a network and PID namespace of its own."""
+    in a network and PID namespace of its own, and the same runs under the local engine
+    here: (Ray's directory, the local one, the local comparison's results)."""
     reason = _can_unshare()
     try:
         import ray  # noqa: F401
@@ -122,21 +123,35 @@ def ray_runs(tmp_path_factory):
     env = {**os.environ, "RAY_AUTH_TOKEN_PATH": str(token), "RAY_USAGE_STATS_ENABLED": "0"}
     # its own network (loopback only) and its own processes: `ray stop` sees this
     # cluster alone, and whatever is left dies with the namespace (--kill-child)
-    done = subprocess.run(["unshare", "-n", "-p", "-f", "-m", "--mount-proc",
-                           "--kill-child", "bash", "-c", script], env=env,
-                          capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    log = base / "session.log"  # a file, not a pipe: nothing blocks the session
+    with log.open("w") as sink:
+        session = subprocess.Popen(["unshare", "-n", "-p", "-f", "-m", "--mount-proc",
+                                    "--kill-child", "bash", "-c", script], env=env,
+                                   stdout=sink, stderr=subprocess.STDOUT)
+    try:
+        # meanwhile, the local engine's runs here (the Ray session idles for seconds at a
+        # time: starting, importing, stopping)
+        local = base / "local"
+        s2.run(new_run_dir(local / "seed002", s2.KIND, resumable=True), seed002_config(), 3)
+        compare = lc.run(local / "compare", compare_config(), rng_seed=3)
+        assert main(["experiment", "seed001", *SEED001_ARGS, "--out",
+                     str(local / "seed001")]) == 0
+        session.wait(timeout=600)
+    finally:
+        if session.poll() is None:
+            session.kill()
+            session.wait()
+    assert session.returncode == 0, log.read_text()[-6000:]
     codes = json.loads((out / "exit_codes.json").read_text())
     worker_error = codes.pop("worker error")
     assert codes == {"seed002 --resume": 0, "seed001": 0, "learn compare --resume": 0}
     assert worker_error.startswith("InputError: ") and "shared" in worker_error, worker_error
-    return out
+    return out, local, compare
 
 
-def test_seed002_under_ray_writes_the_local_results_and_a_stopped_one_resumes(ray_runs,
-                                                                               tmp_path):
-    local = new_run_dir(tmp_path / "local", s2.KIND, resumable=True)
-    s2.run(local, seed002_config(), 3)
+def test_seed002_under_ray_writes_the_local_results_and_a_stopped_one_resumes(ray_runs):
+    ray_runs, local, _ = ray_runs
+    local = local / "seed002"
     there = ray_runs / "seed002"
     assert _read(there / "seed002.json") == _read(local / "seed002.json")
     for result in sorted((local / "runs").glob("*/result.json")):
@@ -162,8 +177,8 @@ def test_seed002_under_ray_writes_the_local_results_and_a_stopped_one_resumes(ra
 
 
 def test_learn_compare_under_ray_uninterrupted_and_resumed_writes_the_local_results(
-        ray_runs, tmp_path):
-    local = lc.run(tmp_path / "local", compare_config(), rng_seed=3)
+        ray_runs):
+    ray_runs, _, local = ray_runs
     expected = _without(json.loads(json.dumps(local)))
     assert _read(ray_runs / "compare" / lc.RESULTS_FILENAME) == expected
     assert _read(ray_runs / "compare-stopped" / lc.RESULTS_FILENAME) == expected
@@ -171,9 +186,9 @@ def test_learn_compare_under_ray_uninterrupted_and_resumed_writes_the_local_resu
     assert local["engine"] == {"name": "local", "n_jobs": 1}
 
 
-def test_seed001_under_ray_writes_the_local_results(ray_runs, tmp_path):
-    assert main(["experiment", "seed001", *SEED001_ARGS, "--out", str(tmp_path / "l")]) == 0
-    assert _read(ray_runs / "seed001" / "seed001.json") == _read(tmp_path / "l" /
+def test_seed001_under_ray_writes_the_local_results(ray_runs):
+    ray_runs, local, _ = ray_runs
+    assert _read(ray_runs / "seed001" / "seed001.json") == _read(local / "seed001" /
                                                                    "seed001.json")
 
 

@@ -14,7 +14,8 @@ def seed002_config() -> s2.Seed002Config:
     """Three DDPG+HER runs (three seeds) of 200 steps at stage 1: three jobs, one more
     than the test cluster's two CPUs, so a stop after the first leaves one unstarted."""
     return s2.Seed002Config.preset("small", algorithms=["ddpg_her"], stages=[1], eeg=False,
-                                   gif=False, total_timesteps=200, n_seeds=3)
+                                   gif=False, total_timesteps=200, n_seeds=3,
+                                   n_eval_episodes=1, n_final_episodes=2, anchor_episodes=2)
 
 
 def compare_config():

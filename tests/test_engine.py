@@ -115,14 +115,14 @@ def ray_runs(tmp_path_factory):
     ray = Path(sys.executable).with_name("ray")
     script = (
         "set -e; ip link set lo up; "
-        f"trap '{ray} stop --grace-period 1 > /dev/null 2>&1' EXIT; "
         f"{ray} start --head --node-ip-address 127.0.0.1 --port 6399 --num-cpus 2 "
         f"--include-dashboard false --disable-usage-stats --temp-dir {base / 'ray'} "
         "> /dev/null; "
         f"{sys.executable} {HERE / 'ray_session.py'} {out} 127.0.0.1:6399")
     env = {**os.environ, "RAY_AUTH_TOKEN_PATH": str(token), "RAY_USAGE_STATS_ENABLED": "0"}
-    # its own network (loopback only) and its own processes: `ray stop` sees this
-    # cluster alone, and whatever is left dies with the namespace (--kill-child)
+    # its own network (loopback only) and its own processes: when bash, the namespace's
+    # first process, ends, the kernel ends the cluster with it (no `ray stop`, which
+    # would look for Ray processes machine-wide)
     log = base / "session.log"  # a file, not a pipe: nothing blocks the session
     with log.open("w") as sink:
         session = subprocess.Popen(["unshare", "-n", "-p", "-f", "-m", "--mount-proc",

@@ -22,8 +22,8 @@ check that every Ray worker runs the code this command runs (a node with another
 version would give other numbers), and Ray's errors turned into one line.
 
 A Ray cluster runs whatever its clients send (cloudpickle): start it with Ray's token
-authentication (on by default since Ray 2.5x), on the lab's own network, and give its
-token to this command only (``RAY_AUTH_TOKEN_PATH``).
+authentication (on by default in Ray 2.61, the extra's floor), on the lab's own network,
+and give its token to this command only (``RAY_AUTH_TOKEN_PATH``).
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ prints as one line with exit status 2.
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Optional
 
@@ -114,9 +115,10 @@ def compare(
             overrides["deep_runs"] = parse_int("--deep-runs", deep_runs, min_value=1,
                                                max_value=10_000)
         config = lc.CompareConfig.preset(size, **overrides)
-    # the local engine of None is made from the run's own config (a resumed one's stored)
-    runner = None if engine == "local" and address is None else open_engine(engine, address)
-    try:
+    # no engine: lc.run makes the local one from the run's own config (a resumed run's
+    # stored n_jobs)
+    local = engine == "local" and address is None
+    with nullcontext() if local else open_engine(engine, address) as runner:
         if resume is None:
             directory = rd.new_run_dir(out, lc.KIND, resumable=True)  # refuses a non-empty one
         with _logs.run_log(directory), _logs.progress("[bold]learner comparison (runs)",
@@ -126,9 +128,6 @@ def compare(
                              advance=lambda k: progress.advance(task, k),
                              on_total=lambda n: progress.update(task, total=n),
                              engine=runner)
-    finally:
-        if runner is not None:
-            runner.close()
     console.print(summary_table(results))
     eeg = eeg_table(results)
     if eeg is not None:

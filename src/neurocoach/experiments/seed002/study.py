@@ -572,18 +572,17 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
         on_total(len(specs) * config.total_timesteps)
         jobs = [(spec, run_dir / "runs" / spec.run_id, config, rng_seed,
                  advance if engine.in_process else None) for spec in specs]
+        results = []
         if engine.in_process:
-            results = []
             for job in jobs:
                 on_run(job[0].run_id)
                 results.append(train_spec(*job))
         else:
             on_run(f"{len(specs)} runs on {engine.name}")
-            # a run's subprocess environments each take a core
-            results = []
-            with closing(engine.imap(train_spec, jobs, num_cpus=config.n_envs
-                                     if config.subproc else 1)) as done:  # a failure
-                for result in done:                                  # cancels the rest
+            cpus = config.n_envs if config.subproc else 1  # a subprocess env takes a core
+            # closing: a failure here cancels the runs not yet read
+            with closing(engine.imap(train_spec, jobs, num_cpus=cpus)) as done:
+                for result in done:
                     results.append(result)
                     advance(config.total_timesteps)
         on_run("anchors")

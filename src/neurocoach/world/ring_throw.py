@@ -66,8 +66,10 @@ Parameter values (:class:`RingThrowGeometry` defaults)
 * Ring height 0.60 m: the top of a box on a platform, not given in the paper; chosen
   below the release height of an underarm toss so that every throw is a descending
   lob.
-* Integration step 5 ms (RK4 position error well below 1 um over a flight, see the
-  tests against :func:`scipy.integrate.solve_ivp`) and a 3 s flight cap.
+* Integration step 20 ms (RK4 with the crossing located on each step's cubic Hermite:
+  position error below 3 nm and flight-time error below 1 ns over 50 random lobs against
+  :func:`scipy.integrate.solve_ivp`'s DOP853 at 1e-12, where 5 ms gave 0.01 nm at 2.9
+  times the cost; the tests check 0.1 um) and a 3 s flight cap.
 """
 
 from __future__ import annotations
@@ -144,7 +146,7 @@ class RingThrowGeometry:
         Air density (kg/m^3), dry air at 20 deg C, sea level.
     gravity_mps2 : float, default 9.80665
         Gravitational acceleration (m/s^2), standard gravity.
-    dt_s : float, default 0.005
+    dt_s : float, default 0.02
         Fixed integration step (s).
     max_flight_time_s : float, default 3.0
         Flights are cut off after this time (s).
@@ -157,7 +159,7 @@ class RingThrowGeometry:
     drag_coefficient: float = 0.55
     air_density_kgpm3: float = 1.204
     gravity_mps2: float = 9.80665
-    dt_s: float = 0.005
+    dt_s: float = 0.02
     max_flight_time_s: float = 3.0
 
     def __post_init__(self) -> None:
@@ -458,7 +460,7 @@ def _locate_crossing(p0, v0, p1, v1, dt, w, b, f0, f1):
 
     ``w`` (n, 3) and ``b`` (n,) define the surface, ``f0``, ``f1`` (n,) its residuals at
     the step ends (of opposite sign). Newton from the linear-interpolation guess, kept
-    inside the step; six iterations reach round-off for a 5 ms step.
+    inside the step; six iterations reach round-off for a 20 ms step.
     """
     tau = np.clip(f0 / (f0 - f1), 0.0, 1.0)
     for _ in range(6):

@@ -39,16 +39,20 @@ def _wait_for(predicate, timeout_s, what):
 
 @pytest.fixture(scope="module")
 def crashed_and_resumed(tmp_path_factory):
-    """seed001 at 20 times real time: killed (SIGKILL) after 12 trials, then resumed."""
+    """seed001 at 20 times real time, calibrated on the fewest trials a lab file allows
+    (25, to keep the suite short): killed (SIGKILL) after 12 trials, then resumed."""
     root = tmp_path_factory.mktemp("cli")
     run_dir = root / "run"
+    lab_file = root / "lab.yaml"
+    lab_file.write_text("paradigm: seed001\ncalibration_trials: 25\n")
     lab = subprocess.Popen(_cli("live", "virtual-lab", "--paradigm", "seed001", "--trials", "6",
                                 "--speed", "20"), stdout=subprocess.PIPE,
                            stderr=subprocess.STDOUT, text=True)
     session = None
     try:
         session = subprocess.Popen(_cli("live", "run", "--paradigm", "seed001", "--trials", "6",
-                                        "--out", str(run_dir)), stdout=subprocess.PIPE,
+                                        "--config", str(lab_file), "--out", str(run_dir)),
+                                   stdout=subprocess.PIPE,
                                    stderr=subprocess.STDOUT, text=True)
         _wait_for(lambda: _stored_trials(run_dir) >= 12, 120, "12 stored trials")
         session.send_signal(signal.SIGKILL)
@@ -74,6 +78,7 @@ def test_a_killed_session_resumes_to_its_end_losing_no_trial(crashed_and_resumed
     trials = [t["trial"] for t in result["trials"]]
     assert trials == list(range(len(trials))) and len(trials) > killed_at >= 12
     assert sum(t["phase"] == "online" for t in result["trials"]) == 6
+    assert result["config"]["calibration_trials"] == 25  # the lab file's, kept on resume
     # two recording parts: the one the crash cut still loads
     assert result["recording_parts"] == ["recording.xdf", "recording-2.xdf"]
     for name in result["recording_parts"]:

@@ -88,10 +88,34 @@ def test_store_holds_every_trial_once(tiny_run):
     assert dupes == 0
 
 
-def test_other_seed_gives_other_results(tiny_run, tmp_path):
-    _, first = tiny_run
-    other = seed000.run(tmp_path / "other", tiny_config(), rng_seed=12)
-    assert other["teaching"] != first["teaching"]
+class _Enough(Exception):
+    pass
+
+
+def _first_trials(run_dir, n: int) -> list[tuple]:
+    db = sqlite3.connect(run_dir / STORE_FILENAME)
+    rows = db.execute("SELECT state, action, success, miss_radial_m, errp_probability "
+                      "FROM trials ORDER BY trial_id LIMIT ?", (n,)).fetchall()
+    db.close()
+    return rows
+
+
+def test_other_seed_throws_other_trials(tiny_run, tmp_path):
+    """Seed 12's first 40 teaching throws are not seed 11's (the run is stopped there: the
+    whole run is the other tests')."""
+    run_dir, _ = tiny_run
+
+    def stop_at_40(k):
+        done.append(k)
+        if sum(done) >= 40:
+            raise _Enough
+
+    done: list[int] = []
+    with pytest.raises(_Enough):
+        seed000.run(tmp_path / "other", tiny_config(), rng_seed=12, advance=stop_at_40)
+    other, first = _first_trials(tmp_path / "other", 40), _first_trials(run_dir, 40)
+    assert len(other) == len(first) == 40
+    assert other != first
 
 
 def test_a_complete_run_cannot_be_resumed_and_is_left_alone(tiny_run):
@@ -106,45 +130,47 @@ CHILD = """
 import sys
 from neurocoach.experiments.seed000 import study as seed000
 config = seed000.Seed000Config.preset("small", **{tiny})
-seed000.run(sys.argv[1], config, rng_seed=11)
+if sys.argv[2:] == ["--resume"]:
+    seed000.run(sys.argv[1], resume=True)
+else:
+    seed000.run(sys.argv[1], config, rng_seed=11)
 """
-
-
-# a kill in the teaching, in the robot test, in the coaching (a kill before the first
-# trial, which leaves an empty store to resume, was dropped to keep the suite short)
-@pytest.mark.parametrize("kill_after_trials", [100, 300, 560])
-def test_resume_after_sigkill_ends_with_the_uninterrupted_results(
-    tiny_run, tmp_path, kill_after_trials
-):
-    _, uninterrupted = tiny_run
-    run_dir = tmp_path / "killed"
-    run_dir.mkdir()
-    child = subprocess.Popen([sys.executable, "-c", CHILD.format(tiny=TINY), str(run_dir)])
-    store = run_dir / STORE_FILENAME
-    kill_after(child, store, kill_after_trials, "run")
-    assert not (run_dir / RESULTS_FILENAME).exists()
-    resumed = seed000.run(run_dir, resume=True)
-    assert comparable(resumed) == comparable(uninterrupted)
-    assert count_trials(store) == seed000.total_trials(tiny_config())
 
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def test_same_seed_gives_the_same_results_on_one_thread_or_the_default(tiny_run, tmp_path):
-    """The same seed in another process gives the same results; there with one BLAS/OpenMP
-    thread, so that on a machine whose default is more the thread count is checked too
-    (issue 24 item 6)."""
+def test_resumed_after_sigkills_on_one_thread_ends_with_the_uninterrupted_results(
+        tiny_run, tmp_path):
+    """Killed in the teaching (100 trials), its resume killed in the robot test (300), that
+    resume killed in the coaching (560), the last resume run to its end: the results equal
+    the uninterrupted run's, with every trial once.
+
+    Every part runs in a child process with one BLAS/OpenMP thread, the uninterrupted run
+    here with the default: on a machine whose default is more, the thread count is checked
+    too (issue 24 item 6). One run killed three times costs about one run (a kill before the
+    first trial, which leaves an empty store to resume, was dropped to keep the suite
+    short)."""
     default_threads = max(pool["num_threads"] for pool in threadpool_info())
-    _, in_process = tiny_run
-    run_dir = tmp_path / "one-thread"
+    _, uninterrupted = tiny_run
+    run_dir = tmp_path / "killed"
     run_dir.mkdir()
+    store = run_dir / STORE_FILENAME
     env = {**os.environ, **{name: "1" for name in THREAD_VARIABLES}}
-    subprocess.run([sys.executable, "-c", CHILD.format(tiny=TINY), str(run_dir)],
-                   env=env, check=True, timeout=300)
-    child = json.loads((run_dir / RESULTS_FILENAME).read_text())
-    assert comparable(child) == json.loads(json.dumps(comparable(in_process))), (
-        f"one thread against {default_threads}")
+    for k, kill_after_trials in enumerate((100, 300, 560, None)):
+        command = [sys.executable, "-c", CHILD.format(tiny=TINY), str(run_dir),
+                   *(["--resume"] if k else [])]
+        if kill_after_trials is None:
+            subprocess.run(command, env=env, check=True, timeout=300)
+            break
+        child = subprocess.Popen(command, env=env)
+        kill_after(child, store, kill_after_trials, "run")
+        assert not (run_dir / RESULTS_FILENAME).exists()
+        assert count_trials(store) >= kill_after_trials
+    resumed = json.loads((run_dir / RESULTS_FILENAME).read_text())
+    assert comparable(resumed) == json.loads(json.dumps(comparable(uninterrupted))), (
+        f"resumed three times on one thread against uninterrupted on {default_threads}")
+    assert count_trials(store) == seed000.total_trials(tiny_config())
 
 
 def test_exploration_mode_lets_the_automaton_choose_and_is_reproducible(tmp_path):

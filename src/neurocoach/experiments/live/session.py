@@ -68,6 +68,17 @@ def _recording_name(part: int) -> str:
     return "recording.xdf" if part == 1 else f"recording-{part}.xdf"
 
 
+def _import_before_the_loop() -> None:
+    """Import now what the loop would import at its first save of a fitted decoder.
+
+    skops.io's first import walks scikit-learn's estimators, which imports torch: about
+    3 s on 2 cores with the GIL busy, in the loop's thread. At 50 times real time that
+    was 150 s of stream, more than the inlet holds (120 s), and every session lost a
+    stretch of samples there (found with a fault-handler dump of the stalled loop).
+    """
+    import skops.io  # noqa: F401
+
+
 class LiveSession:
     """One live session in a run directory.
 
@@ -404,6 +415,7 @@ class LiveSession:
             self.finished.set()
 
     def _run(self) -> dict[str, Any]:
+        _import_before_the_loop()
         self._connect()
         try:
             self._start_recording()

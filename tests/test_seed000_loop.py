@@ -142,9 +142,9 @@ THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
 
 def test_resumed_after_sigkills_on_one_thread_ends_with_the_uninterrupted_results(
         tiny_run, tmp_path):
-    """Killed in the teaching (100 trials), its resume killed in the robot test (300), that
-    resume killed in the coaching (560), the last resume run to its end: the results equal
-    the uninterrupted run's, with every trial once.
+    """Killed in the teaching (100 trials), its resume killed late in the robot test (450),
+    that resume killed in the coaching (560), the last resume run to its end: the results
+    equal the uninterrupted run's, with every trial once.
 
     Every part runs in a child process with one BLAS/OpenMP thread, the uninterrupted run
     here with the default: on a machine whose default is more, the thread count is checked
@@ -157,7 +157,11 @@ def test_resumed_after_sigkills_on_one_thread_ends_with_the_uninterrupted_result
     run_dir.mkdir()
     store = run_dir / STORE_FILENAME
     env = {**os.environ, **{name: "1" for name in THREAD_VARIABLES}}
-    for k, kill_after_trials in enumerate((100, 300, 560, None)):
+    # the tiny run's phases: 36 states x 2 experts x 4 throws, 36 x 5 robot throws, coaching
+    teaching, robot = 36 * 2 * 4, 36 * 5
+    phases = [(0, teaching), (teaching, teaching + robot),
+              (teaching + robot, seed000.total_trials(tiny_config()))]
+    for k, kill_after_trials in enumerate((100, 450, 560, None)):
         command = [sys.executable, "-c", CHILD.format(tiny=TINY), str(run_dir),
                    *(["--resume"] if k else [])]
         if kill_after_trials is None:
@@ -166,7 +170,8 @@ def test_resumed_after_sigkills_on_one_thread_ends_with_the_uninterrupted_result
         child = subprocess.Popen(command, env=env)
         kill_after(child, store, kill_after_trials, "run")
         assert not (run_dir / RESULTS_FILENAME).exists()
-        assert count_trials(store) >= kill_after_trials
+        low, high = phases[k]
+        assert low <= count_trials(store) < high, (k, count_trials(store), phases[k])
     resumed = json.loads((run_dir / RESULTS_FILENAME).read_text())
     assert comparable(resumed) == json.loads(json.dumps(comparable(uninterrupted))), (
         f"resumed three times on one thread against uninterrupted on {default_threads}")

@@ -66,8 +66,10 @@ moves it. The arm then holds still (gravity compensated). MuJoCo decides the out
 
 A flight ends when the ball is in the box, on the room floor, at rest on the box, or
 after ``max_flight_s``. Integration: RK4 at 2 ms. Measured on 97 free flights against
-the ring-throw solver: RK4 lands within 1e-11 m; semi-implicit Euler and implicitfast
-at 2 ms within 9.3 mm and 8.3 mm (mean about 5 mm), too close to the 1 cm tolerance.
+the ring-throw solver at its former 5 ms step: RK4 lands within 1e-11 m; semi-implicit
+Euler and implicitfast at 2 ms within 9.3 mm and 8.3 mm (mean about 5 mm), too close to
+the 1 cm tolerance. (The solver's step is 20 ms since, itself within 2.4 nm of DOP853:
+``benchmarks/bench_ring_throw.py``.)
 """
 
 from __future__ import annotations

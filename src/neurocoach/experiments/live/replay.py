@@ -28,7 +28,11 @@ from neurocoach._validate import InputError, check_float
 from neurocoach.bci.live.config import LabConfig
 from neurocoach.bci.live.recording import load_recording
 from neurocoach.experiments.live.common import StreamClock, timing_description
-from neurocoach.experiments.live.session import RESULTS_FILENAME, LiveSession
+from neurocoach.experiments.live.session import (
+    RESULTS_FILENAME,
+    LiveSession,
+    import_before_the_loop,
+)
 from neurocoach.store import run_dir as rd
 from neurocoach.store import run_store
 
@@ -250,6 +254,9 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
     complete = (run_dir / RESULTS_FILENAME).exists()
     unrecorded: list[int] = []
     result: dict[str, Any] = {}
+    # before the first part's outlets open: the player's lead before its first sample is
+    # 5 s, which the session's first-run imports (about 3 s) would otherwise eat into
+    import_before_the_loop()
     for n, part in enumerate(parts):
         first = None if saved[n] is None else float(saved[n][1]["first_eeg_stamp"])
         # a part that a stop or a crash ended: the next part began at this trial

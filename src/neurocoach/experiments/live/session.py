@@ -46,7 +46,7 @@ from neurocoach.experiments.live.common import StreamClock, TrialRecord, latency
 from neurocoach.store import run_dir as rd
 from neurocoach.store import run_store
 
-__all__ = ["KIND", "RESULTS_FILENAME", "LiveSession", "run_session"]
+__all__ = ["KIND", "RESULTS_FILENAME", "LiveSession", "import_before_the_loop", "run_session"]
 
 logger = logging.getLogger(__name__)
 
@@ -68,7 +68,7 @@ def _recording_name(part: int) -> str:
     return "recording.xdf" if part == 1 else f"recording-{part}.xdf"
 
 
-def _import_before_the_loop() -> None:
+def import_before_the_loop() -> None:
     """Import now what the loop would import at its first save of a fitted decoder.
 
     skops.io's first import walks scikit-learn's estimators, which imports torch: about
@@ -415,7 +415,7 @@ class LiveSession:
             self.finished.set()
 
     def _run(self) -> dict[str, Any]:
-        _import_before_the_loop()
+        import_before_the_loop()
         self._connect()
         try:
             self._start_recording()

@@ -337,3 +337,33 @@ def test_step_before_reset_and_bad_options_are_refused():
         env.reset(options={"red_xy": [np.nan, 0.7]})
     with pytest.raises(InputError, match=r"modified_reward needs stage 2 or 3"):
         PrecisionBallEnv(stage=1, modified_reward=True)
+
+
+def test_near_ball_starts_put_the_gripper_beside_the_ball_in_their_fraction():
+    """Issue 23 item 4.2: ``near_ball_start=p`` starts a fraction p of the episodes with
+    the grip site at the red ball's centre height, 0.07-0.12 m beyond its surface, inside
+    the reach, the ball untouched and at rest; ``0`` leaves v0's episodes as they were."""
+    env = PrecisionBallEnv(stage=3, near_ball_start=1.0)
+    check_env(env, skip_render_check=True)
+    start = np.asarray(scene.GRIPPER_START)
+    red_r = env.sim.radii[env._active_red]
+    for seed in range(8):
+        obs, _ = env.reset(seed=seed)
+        grip = obs["observation"][OBSERVATION_SLICES["grip_pos"]]
+        red = obs["observation"][OBSERVATION_SLICES["red_pos"]]
+        gap = np.linalg.norm(grip[:2] - red[:2]) - red_r
+        assert 0.068 <= gap <= 0.122, gap
+        assert abs(grip[2] - red[2]) < 0.005 and scene.REACH.contains(grip[:2])
+        assert np.linalg.norm(grip - start) > 0.02  # it moved from the usual start
+        assert np.abs(obs["observation"][OBSERVATION_SLICES["red_velp"]]).max() < 1e-3
+        obs, _, _, _, info = env.step(np.zeros(3, np.float32))
+        assert info["touches"] == 0 and info["penalty"] == 0.0
+    half = PrecisionBallEnv(stage=3, near_ball_start=0.5)
+    near = [np.linalg.norm(half.reset(seed=s)[0]["observation"][0:3] - start) > 0.02
+            for s in range(40)]
+    assert 10 <= sum(near) <= 30
+    a, _ = PrecisionBallEnv(stage=3).reset(seed=3)
+    b, _ = PrecisionBallEnv(stage=3, near_ball_start=0.0).reset(seed=3)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    with pytest.raises(InputError, match="near_ball_start"):
+        PrecisionBallEnv(stage=3, near_ball_start=1.5)

@@ -546,34 +546,39 @@ def test_the_progress_of_a_run_ends_at_its_total(tmp_path):
     assert result["timesteps"] > 161 and sum(told) == 161
 
 
-def test_the_seed_reward_ablation_trains_without_our_penalties_and_is_tested_on_v0(
-        tmp_path, monkeypatch):
-    """Issue 23 item 4's first ablation: ``ddpg_her_seed_reward`` is ``ddpg_her`` whose
-    training envs drop the foul and out-of-court penalties; its test env keeps them."""
+@pytest.mark.parametrize("algo, setting, keyword, trained, tested", [
+    ("ddpg_her_seed_reward", "train_our_penalties", "our_penalties", False, True),
+    ("ddpg_her_near_ball", "train_near_ball_start", "near_ball_start", 0.5, 0.0),
+])
+def test_an_ablation_changes_the_training_envs_only_and_is_tested_on_v0(
+        tmp_path, monkeypatch, algo, setting, keyword, trained, tested):
+    """Issue 23 item 4's ablations are ``ddpg_her`` whose training envs change (the seed's
+    reward without our foul and out-of-court penalties; half the episodes starting with
+    the gripper near the red ball); their test envs keep v0's rules and starts."""
     from neurocoach.experiments.seed002 import agents, train
     from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
-    settings = cfg.algorithm_settings("ddpg_her_seed_reward", "small")
+    settings = cfg.algorithm_settings(algo, "small")
     base = cfg.algorithm_settings("ddpg_her", "small")
-    assert {k: v for k, v in settings.items() if k != "train_our_penalties"} == base
+    assert {k: v for k, v in settings.items() if k != setting} == base
     made = {}
     real_vec, real_env = agents.make_vec_env, train.PrecisionBallEnv
 
     def vec(*args, **kwargs):
         venv = real_vec(*args, **kwargs)
-        made["train"] = venv.get_attr("our_penalties")
+        made["train"] = venv.get_attr(keyword)
         return venv
 
     def env(**kwargs):
-        made.setdefault("test", []).append(kwargs.get("our_penalties", True))
+        made.setdefault("test", []).append(getattr(real_env(**kwargs), keyword))
         return real_env(**kwargs)
 
     monkeypatch.setattr(agents, "make_vec_env", vec)
     monkeypatch.setattr(train, "PrecisionBallEnv", env)
-    spec = RunSpec("ddpg_her_seed_reward", 3, "default:0.1", 0)
+    spec = RunSpec(algo, 3, "default:0.1", 0)
     train_run(spec, tmp_path / spec.run_id, algo_class="BaselinesDDPG", her=True,
               settings=dict(settings, net_arch=[16, 16]), total_timesteps=200, rng_seed=0,
               eval_freq=200, n_eval_episodes=1, n_final_episodes=1, checkpoint_freq=1000)
-    assert made["train"] == [False] * int(settings["n_envs"])
-    assert made["test"] == [True]
-    assert PrecisionBallEnv(stage=3).our_penalties  # v0's rules
+    assert made["train"] == [trained] * int(settings["n_envs"])
+    assert made["test"] == [tested]
+    assert getattr(PrecisionBallEnv(stage=3), keyword) == tested  # v0's

@@ -148,6 +148,17 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                                              "foul or out-of-court penalty (ours); test "
                                              "episodes keep v0's rules")},
     },
+    # issue 23's second: half the training episodes start with the gripper near the red
+    # ball (Andrychowicz et al. 2017 start half with the object in hand); v0's rules
+    "ddpg_her_near_ball": {
+        "class": "BaselinesDDPG", "her": True,
+        "settings": {**_BASELINES_DDPG_HER,
+                     "train_near_ball_start": (0.5, "Andrychowicz et al. 2017, HER's "
+                                               "pick-and-place: half of the training "
+                                               "episodes start near the object (here the "
+                                               "gripper 0.07-0.12 m from the red ball); "
+                                               "test episodes keep v0's starts")},
+    },
     "ddpg_her_demo": {
         "class": "DemoDDPG", "her": True,
         "settings": {**_BASELINES_DDPG_HER,
@@ -388,7 +399,8 @@ def env_options(settings: dict[str, Any] | None) -> dict[str, Any]:
 
 #: Settings that change the training environments only (setting -> env keyword):
 #: evaluation and test episodes always play ``neurocoach/PrecisionBall-v0``'s rules.
-TRAIN_ENV_SETTINGS = {"train_our_penalties": "our_penalties"}
+TRAIN_ENV_SETTINGS = {"train_our_penalties": "our_penalties",
+                      "train_near_ball_start": "near_ball_start"}
 
 
 def train_env_options(settings: dict[str, Any] | None) -> dict[str, Any]:

@@ -67,6 +67,14 @@ Dynamics and reward (seed 002, Section IV)
   ball left the court plays on to its time limit at -1 per action (ending it early
   without the penalty would pay better than failing). ``neurocoach/PrecisionBall-v0``
   keeps both (``True``).
+* ``near_ball_start=p`` (a training-time start distribution, issue 23): in a fraction
+  ``p`` of the episodes the gripper starts near the red ball instead of at
+  :data:`GRIPPER_START`: its grip site at the ball centre's height, 0.07-0.12 m beyond
+  the ball's surface (clear of the palm, which reaches 0.063 m from the grip site) in a
+  uniform direction, inside the reach; it is driven there by actions before the balls
+  are placed, and the jack and the blue balls are placed clear of it. Andrychowicz et
+  al. (2017) start half of pick-and-place's training episodes with the object in hand.
+  ``0`` (v0's) draws nothing more, so its episodes are unchanged.
 * ``modified_reward=True`` (stages 2 and 3): the seed's modified reward, success only
   when the red ball is also at least as close to the jack as the opponent's closest
   ball.
@@ -126,7 +134,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from neurocoach._validate import InputError, check_int, check_option
+from neurocoach._validate import InputError, check_float, check_int, check_option
 from neurocoach.world.precision_ball.physics import (
     ACTION_PERIOD_S,
     DEFAULT_BALL,
@@ -141,8 +149,10 @@ from neurocoach.world.precision_ball.physics import (
 )
 from neurocoach.world.precision_ball.scene import (
     COURT_SPAWN,
+    COURT_TOP_Z,
     GRIPPER_START,
     JACK_SPAWN_STAGE2,
+    REACH,
     RED_SPAWN,
     SceneConfig,
 )
@@ -168,6 +178,10 @@ _JACK_CLEARANCE_M = 0.15
 _BALL_CLEARANCE_M = 0.02
 #: Horizontal distance (m) from the gripper's start to a fresh ball's surface.
 _GRIPPER_CLEARANCE_M = 0.15
+#: A near-ball start's grip site: this far (m) beyond the red ball's surface, plus up to
+#: :data:`_NEAR_BALL_SPREAD_M` (the palm reaches 0.063 m from the grip site).
+_NEAR_BALL_GAP_M = 0.07
+_NEAR_BALL_SPREAD_M = 0.05
 _RENDER_SIZE_RANGE = (16, 1280)
 
 
@@ -343,9 +357,10 @@ class PrecisionBallBase(gym.Env):
 
     # -- placing balls ----------------------------------------------------------------
     def _free_spot(self, region, radius: float, placed: list[tuple[np.ndarray, float]],
-                   clearance: float) -> np.ndarray:
-        """A uniform point of ``region`` clear of ``placed`` balls and the gripper."""
-        grip_xy = np.asarray(GRIPPER_START[:2])
+                   clearance: float, grip_xy: np.ndarray | None = None) -> np.ndarray:
+        """A uniform point of ``region`` clear of ``placed`` balls and the gripper (at
+        ``grip_xy``, default its start)."""
+        grip_xy = np.asarray(GRIPPER_START[:2] if grip_xy is None else grip_xy)
         for _ in range(2_000):
             xy = region.sample(self.np_random)
             if np.linalg.norm(xy - grip_xy) < _GRIPPER_CLEARANCE_M + radius:
@@ -409,6 +424,12 @@ class PrecisionBallEnv(PrecisionBallBase):
     modified_reward : bool, default False
         The seed's modified reward (stages 2 and 3): success only when also at least
         as close to the jack as the opponent's best ball.
+    our_penalties : bool, default True
+        Our foul and out-of-court rules (the module docstring); ``False`` gives the
+        seed's reward only (a training-time ablation).
+    near_ball_start : float, default 0.0
+        Fraction of episodes, [0, 1], whose gripper starts near the red ball (the
+        module docstring; a training-time start distribution).
     observe_opponents : bool, default False
         Add ``"opponents"`` (3 n_opponent,) to the observation: every blue ball's
         centre (m, x y z per ball, in a fixed order), zeros for a ball off the court.
@@ -431,8 +452,11 @@ class PrecisionBallEnv(PrecisionBallBase):
                  rolling_resistance: float = ROLLING_RESISTANCE, n_opponent: int = 2,
                  modified_reward: bool = False, time_limit_steps: int = TIME_LIMIT_STEPS,
                  render_mode: str | None = None, width: int = 480, height: int = 480,
-                 observe_opponents: bool = False, our_penalties: bool = True) -> None:
+                 observe_opponents: bool = False, our_penalties: bool = True,
+                 near_ball_start: float = 0.0) -> None:
         self.stage = check_stage(stage)
+        self.near_ball_start = check_float("near_ball_start", near_ball_start,
+                                           min_value=0.0, max_value=1.0)
         if not isinstance(our_penalties, (bool, np.bool_)):
             raise InputError(f"our_penalties must be True or False; got {our_penalties!r}.",
                              parameter="our_penalties")
@@ -454,7 +478,8 @@ class PrecisionBallEnv(PrecisionBallBase):
                             "n_opponent": n_opponent, "modified_reward": self.modified_reward,
                             "time_limit_steps": self.time_limit_steps,
                             "observe_opponents": bool(observe_opponents),
-                            "our_penalties": self.our_penalties}
+                            "our_penalties": self.our_penalties,
+                            "near_ball_start": self.near_ball_start}
         self._setup(config, render_mode, width, height, observe_opponents)
         radii = self.sim.radii
         red_r = float(radii[self._active_red])
@@ -477,11 +502,16 @@ class PrecisionBallEnv(PrecisionBallBase):
         red_xy = self._option_xy(options, "red_xy")
         if red_xy is None:
             red_xy = self._free_spot(RED_SPAWN, radii[red], [], _BALL_CLEARANCE_M)
+        grip_xy = None
+        if self.near_ball_start > 0.0 and self.np_random.random() < self.near_ball_start:
+            grip_xy = self._near_ball_grip(red_xy, float(radii[red]))
+            sim.move_gripper(np.array([grip_xy[0], grip_xy[1], COURT_TOP_Z + radii[red]]))
         jack_xy = self._option_xy(options, "jack_xy")
         if jack_xy is None:
             region = JACK_SPAWN_STAGE2 if self.stage == 2 else COURT_SPAWN
             clear = _BALL_CLEARANCE_M if self.stage == 1 else _JACK_CLEARANCE_M
-            jack_xy = self._free_spot(region, radii[0], [(red_xy, radii[red])], clear)
+            jack_xy = self._free_spot(region, radii[0], [(red_xy, radii[red])], clear,
+                                      grip_xy)
         placed = [(red_xy, radii[red]), (jack_xy, radii[0])]
         blue_xy = options.get("blue_xy")
         if blue_xy is not None:
@@ -491,7 +521,7 @@ class PrecisionBallEnv(PrecisionBallBase):
                                  f"({len(sim.blue)}, 2); got shape {blue_xy.shape}.")
         for k, i in enumerate(sim.blue):
             xy = blue_xy[k] if blue_xy is not None else self._free_spot(
-                COURT_SPAWN, radii[i], placed, _BALL_CLEARANCE_M)
+                COURT_SPAWN, radii[i], placed, _BALL_CLEARANCE_M, grip_xy)
             placed.append((xy, radii[i]))
             sim.place_ball(int(i), xy)
         sim.place_ball(red, red_xy)
@@ -506,6 +536,18 @@ class PrecisionBallEnv(PrecisionBallBase):
         info = {"is_success": 0.0, "distance": self._surface_gap(obs),
                 "opponent_positions": self._opponent_positions(pos, on)}
         return obs, info
+
+    def _near_ball_grip(self, red_xy: np.ndarray, red_radius_m: float) -> np.ndarray:
+        """A near-ball start's grip site (x, y), m: in a uniform direction from the red
+        ball, inside the reach (drawn again until it is; clipped after 100 draws)."""
+        for _ in range(100):
+            angle = self.np_random.uniform(0.0, 2.0 * np.pi)
+            distance = red_radius_m + _NEAR_BALL_GAP_M + self.np_random.uniform(
+                0.0, _NEAR_BALL_SPREAD_M)
+            xy = red_xy + distance * np.array([np.cos(angle), np.sin(angle)])
+            if REACH.contains(xy):
+                return xy
+        return np.clip(xy, [REACH.x[0], REACH.y[0]], [REACH.x[1], REACH.y[1]])
 
     @staticmethod
     def _option_xy(options: dict[str, Any], key: str) -> np.ndarray | None:

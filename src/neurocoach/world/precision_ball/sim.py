@@ -26,6 +26,7 @@ import numpy as np
 
 from neurocoach.world.precision_ball.physics import (
     ACTION_PERIOD_S,
+    MAX_GRIPPER_STEP_M,
     SUBSTEPS_PER_ACTION,
 )
 from neurocoach.world.precision_ball.scene import (
@@ -273,6 +274,30 @@ class PrecisionBallSim:
         d.mocap_pos[0] = d.xpos[self._gripper_body] + displacement_m
         d.mocap_quat[0] = GRIPPER_QUAT
         return self.advance(SUBSTEPS_PER_ACTION)
+
+    def move_gripper(self, target_m: np.ndarray, max_actions: int = 40,
+                     tolerance_m: float = 0.002) -> int:
+        """Drive the grip site to ``target_m`` (3,) by actions of at most 0.05 m, before
+        an episode (a start pose other than :data:`GRIPPER_START`).
+
+        Call with the balls parked (:meth:`reset`): nothing is touched on the way. The
+        gripper then holds still for two actions, its joints are set at rest and the
+        contacts forgotten. Returns the actions taken (at most ``max_actions`` + 2).
+        """
+        target = np.asarray(target_m, dtype=float)
+        n = 0
+        while n < max_actions:
+            delta = target - self.grip_position()
+            if np.linalg.norm(delta) <= tolerance_m:
+                break
+            self.act(np.clip(delta, -MAX_GRIPPER_STEP_M, MAX_GRIPPER_STEP_M))
+            n += 1
+        for _ in range(2):
+            self.act(np.zeros(3))
+        self.data.qvel[self._robot_v] = 0.0
+        self._forget_contacts()
+        mujoco.mj_forward(self.model, self.data)
+        return n + 2
 
     def advance(self, n_steps: int) -> np.ndarray:
         """Run ``n_steps`` simulator steps; return which balls the robot acted on (bool).

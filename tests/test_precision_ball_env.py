@@ -339,31 +339,49 @@ def test_step_before_reset_and_bad_options_are_refused():
         PrecisionBallEnv(stage=1, modified_reward=True)
 
 
-def test_near_ball_starts_put_the_gripper_beside_the_ball_in_their_fraction():
+@pytest.mark.filterwarnings("ignore:.*Box observation space (minimum|maximum) value")
+@pytest.mark.parametrize("stage", [2, 3])
+def test_near_ball_starts_put_the_gripper_beside_the_ball_in_their_fraction(stage):
     """Issue 23 item 4.2: ``near_ball_start=p`` starts a fraction p of the episodes with
     the grip site at the red ball's centre height, 0.07-0.12 m beyond its surface, inside
-    the reach, the ball untouched and at rest; ``0`` leaves v0's episodes as they were."""
-    env = PrecisionBallEnv(stage=3, near_ball_start=1.0)
+    the reach, every other ball clear of it, the gripper still; ``0`` leaves v0's
+    episodes as they were."""
+    env = PrecisionBallEnv(stage=stage, near_ball_start=1.0)
     check_env(env, skip_render_check=True)
     start = np.asarray(scene.GRIPPER_START)
-    red_r = env.sim.radii[env._active_red]
+    radii, red = env.sim.radii, env._active_red
+    # v0's own start drifts in its first still action (FetchSlide's mocap follows the
+    # gripper's body, about 5 mm): a near-ball start may drift no more than that
+    v0 = PrecisionBallEnv(stage=stage)
+    first = v0.reset(seed=0)[0]["observation"][OBSERVATION_SLICES["grip_pos"]]
+    drift = np.linalg.norm(v0.step(np.zeros(3, np.float32))[0]["observation"][
+        OBSERVATION_SLICES["grip_pos"]] - first)
     for seed in range(8):
         obs, _ = env.reset(seed=seed)
         grip = obs["observation"][OBSERVATION_SLICES["grip_pos"]]
-        red = obs["observation"][OBSERVATION_SLICES["red_pos"]]
-        gap = np.linalg.norm(grip[:2] - red[:2]) - red_r
+        pos = env.sim.positions()
+        gap = np.linalg.norm(grip[:2] - pos[red, :2]) - radii[red]
         assert 0.068 <= gap <= 0.122, gap
-        assert abs(grip[2] - red[2]) < 0.005 and scene.REACH.contains(grip[:2])
+        assert abs(grip[2] - pos[red, 2]) < 0.005 and scene.REACH.contains(grip[:2])
         assert np.linalg.norm(grip - start) > 0.02  # it moved from the usual start
-        assert np.abs(obs["observation"][OBSERVATION_SLICES["red_velp"]]).max() < 1e-3
+        others = [i for i in range(len(radii)) if i != red]
+        clear = np.linalg.norm(pos[others, :2] - grip[:2], axis=1) - radii[others]
+        assert clear.min() >= 0.14, clear  # the jack and blue balls: 0.15 m from its target
         obs, _, _, _, info = env.step(np.zeros(3, np.float32))
         assert info["touches"] == 0 and info["penalty"] == 0.0
-    half = PrecisionBallEnv(stage=3, near_ball_start=0.5)
+        moved = obs["observation"][OBSERVATION_SLICES["grip_pos"]] - grip
+        assert np.linalg.norm(moved) <= drift + 1e-3, (moved, drift)  # none left over
+        assert np.abs(obs["observation"][OBSERVATION_SLICES["red_velp"]]).max() < 1e-3
+    half = PrecisionBallEnv(stage=stage, near_ball_start=0.5)
     near = [np.linalg.norm(half.reset(seed=s)[0]["observation"][0:3] - start) > 0.02
             for s in range(40)]
     assert 10 <= sum(near) <= 30
-    a, _ = PrecisionBallEnv(stage=3).reset(seed=3)
-    b, _ = PrecisionBallEnv(stage=3, near_ball_start=0.0).reset(seed=3)
-    assert all(np.array_equal(a[k], b[k]) for k in a)
+    # v0's episode at seed 3, as the code before near-ball starts drew it (558e674)
+    obs, _ = PrecisionBallEnv(stage=3, near_ball_start=0.0).reset(seed=3)
+    np.testing.assert_allclose(obs["observation"][OBSERVATION_SLICES["red_pos"]][:2],
+                               [0.958564916714, 0.644724202638], atol=1e-9)
+    np.testing.assert_allclose(obs["desired_goal"][:2], [1.640757248467, 0.807697645245],
+                               atol=1e-9)
+    np.testing.assert_allclose(obs["observation"][0:3], start, atol=2e-3)
     with pytest.raises(InputError, match="near_ball_start"):
         PrecisionBallEnv(stage=3, near_ball_start=1.5)

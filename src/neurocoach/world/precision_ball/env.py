@@ -154,6 +154,7 @@ from neurocoach.world.precision_ball.scene import (
     JACK_SPAWN_STAGE2,
     REACH,
     RED_SPAWN,
+    Region,
     SceneConfig,
 )
 from neurocoach.world.precision_ball.sim import PrecisionBallSim
@@ -492,7 +493,9 @@ class PrecisionBallEnv(PrecisionBallBase):
         return pos[self._active_red], pos[0]
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Start an episode: robot at its start pose, balls drawn with ``self.np_random``."""
+        """Start an episode: robot at its start pose (or, in a fraction
+        ``near_ball_start`` of them, beside the red ball), balls drawn with
+        ``self.np_random``."""
         super().reset(seed=seed)
         options = dict(options or {})
         sim = self.sim
@@ -539,15 +542,20 @@ class PrecisionBallEnv(PrecisionBallBase):
 
     def _near_ball_grip(self, red_xy: np.ndarray, red_radius_m: float) -> np.ndarray:
         """A near-ball start's grip site (x, y), m: in a uniform direction from the red
-        ball, inside the reach (drawn again until it is; clipped after 100 draws)."""
+        ball, drawn again until it lies 1 cm inside the reach (the reach holds at ball
+        height within 1 cm; clipped there after 100 draws, for a ``red_xy`` given far
+        outside it). Near the reach's edges the directions that point out are the ones
+        drawn again, so the distribution is uniform given that it fits."""
+        inner = Region(x=(REACH.x[0] + 0.01, REACH.x[1] - 0.01),
+                       y=(REACH.y[0] + 0.01, REACH.y[1] - 0.01))
         for _ in range(100):
             angle = self.np_random.uniform(0.0, 2.0 * np.pi)
             distance = red_radius_m + _NEAR_BALL_GAP_M + self.np_random.uniform(
                 0.0, _NEAR_BALL_SPREAD_M)
             xy = red_xy + distance * np.array([np.cos(angle), np.sin(angle)])
-            if REACH.contains(xy):
+            if inner.contains(xy):
                 return xy
-        return np.clip(xy, [REACH.x[0], REACH.y[0]], [REACH.x[1], REACH.y[1]])
+        return np.clip(xy, [inner.x[0], inner.y[0]], [inner.x[1], inner.y[1]])
 
     @staticmethod
     def _option_xy(options: dict[str, Any], key: str) -> np.ndarray | None:

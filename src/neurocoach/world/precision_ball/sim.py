@@ -277,12 +277,14 @@ class PrecisionBallSim:
 
     def move_gripper(self, target_m: np.ndarray, max_actions: int = 40,
                      tolerance_m: float = 0.002) -> int:
-        """Drive the grip site to ``target_m`` (3,) by actions of at most 0.05 m, before
-        an episode (a start pose other than :data:`GRIPPER_START`).
+        """Drive the grip site to ``target_m`` (3,) by actions of at most 0.05 m an axis,
+        before an episode (a start pose other than :data:`GRIPPER_START`).
 
         Call with the balls parked (:meth:`reset`): nothing is touched on the way. The
         gripper then holds still for two actions, its joints are set at rest and the
-        contacts forgotten. Returns the actions taken (at most ``max_actions`` + 2).
+        contacts forgotten (the simulator's clock keeps the time the drive took; nothing
+        reads it). A grip site left more than 5 mm short is logged. Returns the actions
+        taken (at most ``max_actions`` + 2).
         """
         target = np.asarray(target_m, dtype=float)
         n = 0
@@ -294,6 +296,9 @@ class PrecisionBallSim:
             n += 1
         for _ in range(2):
             self.act(np.zeros(3))
+        short = float(np.linalg.norm(target - self.grip_position()))
+        if short > 0.005:
+            logger.warning("the gripper stopped %.1f mm short of %s", 1e3 * short, target)
         self.data.qvel[self._robot_v] = 0.0
         self._forget_contacts()
         mujoco.mj_forward(self.model, self.data)

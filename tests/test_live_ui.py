@@ -294,7 +294,10 @@ def test_seed000_s_cues_are_drawn_stamped_and_stop_ends_the_session(tmp_path):
     delays = []
     for v, t in zip(screen["time_series"], screen["time_stamps"], strict=True):
         text = json.loads(v[0])["drawn"]
-        before = [d for c, d in due if c == text and d <= t + 0.005]
+        # its cue: the last one due before it was drawn, within the 50 ms early that the
+        # page's clock alignment is allowed below
+        before = [d for c, d in due if c == text and d <= t + 0.05]
+        assert before, (text, t, due)
         delays.append(t - before[-1])
     # those drawn before the operator's window opened (a new window's start-up on two
     # busy cores may hold a frame back)

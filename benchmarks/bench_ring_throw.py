@@ -5,8 +5,9 @@ underarm lobs with :func:`neurocoach.world.ring_throw.simulate_throws` at the de
 step (``RingThrowGeometry.dt_s``) and at the 5 ms reference it replaced, and prints for
 each the largest error of the ring-height crossing (position, m; time, s) against
 :func:`scipy.integrate.solve_ivp` (DOP853, rtol = atol = 1e-12), and the time of one
-single-ball flight (the experts' aiming simulates one ball at a time), with the ratio of
-the reference's time to the default's.
+single-ball flight (where the per-step overhead weighs most; batched flights, as the
+closed loop also flies, are not timed here), with the ratio of the reference's time to
+the default's.
 """
 
 from __future__ import annotations

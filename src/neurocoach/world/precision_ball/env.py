@@ -183,6 +183,9 @@ _GRIPPER_CLEARANCE_M = 0.15
 #: :data:`_NEAR_BALL_SPREAD_M` (the palm reaches 0.063 m from the grip site).
 _NEAR_BALL_GAP_M = 0.07
 _NEAR_BALL_SPREAD_M = 0.05
+#: Where a near-ball start's grip site may be: the reach less 1 cm (it holds within 1 cm).
+_NEAR_BALL_REACH = Region(x=(REACH.x[0] + 0.01, REACH.x[1] - 0.01),
+                          y=(REACH.y[0] + 0.01, REACH.y[1] - 0.01))
 _RENDER_SIZE_RANGE = (16, 1280)
 
 
@@ -546,8 +549,7 @@ class PrecisionBallEnv(PrecisionBallBase):
         height within 1 cm; clipped there after 100 draws, for a ``red_xy`` given far
         outside it). Near the reach's edges the directions that point out are the ones
         drawn again, so the distribution is uniform given that it fits."""
-        inner = Region(x=(REACH.x[0] + 0.01, REACH.x[1] - 0.01),
-                       y=(REACH.y[0] + 0.01, REACH.y[1] - 0.01))
+        inner = _NEAR_BALL_REACH
         for _ in range(100):
             angle = self.np_random.uniform(0.0, 2.0 * np.pi)
             distance = red_radius_m + _NEAR_BALL_GAP_M + self.np_random.uniform(

@@ -118,7 +118,7 @@ def _refused_node(path: Path) -> str | None:
 def save_detector(path: str | Path, pipeline, *, channels: Sequence[str], sfreq_hz: float,
                   filters: dict | None = None, task: str = "errp",
                   classes: Sequence | None = None) -> Path:
-    """Write a fitted pipeline and its header; refuses to overwrite.
+    """Write a fitted pipeline and its header, whole or not at all; refuses to overwrite.
 
     Parameters
     ----------
@@ -139,7 +139,7 @@ def save_detector(path: str | Path, pipeline, *, channels: Sequence[str], sfreq_
     """
     import skops.io
 
-    from neurocoach.store.run_dir import versions
+    from neurocoach.store.run_dir import versions, write_exclusive
 
     path = Path(path)
     if path.suffix != ".skops":
@@ -153,7 +153,8 @@ def save_detector(path: str | Path, pipeline, *, channels: Sequence[str], sfreq_
               "classes": [str(c) for c in (classes if classes is not None
                                            else getattr(pipeline, "classes_", []))],
               "versions": versions()}
-    skops.io.dump({"header": json.dumps(header), "model": pipeline}, path)
+    write_exclusive(path, lambda handle: skops.io.dump(
+        {"header": json.dumps(header), "model": pipeline}, handle))
     return path
 
 

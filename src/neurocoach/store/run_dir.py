@@ -6,10 +6,11 @@ import json
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from datetime import datetime
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 from neurocoach._validate import InputError
 
@@ -101,11 +102,20 @@ def finite_json(value: Any) -> Any:
 
 
 def write_json_exclusive(path: Path, data: dict[str, Any]) -> None:
-    """Write ``data`` to ``path`` atomically; refuse if ``path`` exists.
+    """Write ``data`` as JSON to ``path`` atomically; refuse if ``path`` exists."""
+    def write(handle) -> None:
+        text = json.dumps(finite_json(data), indent=2, sort_keys=True, allow_nan=False)
+        handle.write(text.encode() + b"\n")
 
-    The JSON goes to a temporary file in the same directory, which is then linked to
-    ``path`` (an operation that fails if ``path`` exists), so a reader sees either no
-    file or the whole file.
+    write_exclusive(path, write)
+
+
+def write_exclusive(path: Path, write: Callable[[BinaryIO], None]) -> None:
+    """Write a file atomically with ``write(handle)``; refuse if ``path`` exists.
+
+    The bytes go to a temporary file in the same directory, which is then linked to
+    ``path`` (an operation that fails if ``path`` exists), so a reader, or a run resumed
+    after a crash, sees either no file or the whole file.
     """
     path = Path(path)
     if path.exists():
@@ -115,9 +125,8 @@ def write_json_exclusive(path: Path, data: dict[str, Any]) -> None:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; results are for all to read
-        with os.fdopen(fd, "w") as handle:
-            json.dump(finite_json(data), handle, indent=2, sort_keys=True, allow_nan=False)
-            handle.write("\n")
+        with os.fdopen(fd, "wb") as handle:
+            write(handle)
             handle.flush()
             os.fsync(handle.fileno())
         try:

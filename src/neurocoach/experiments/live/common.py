@@ -11,17 +11,21 @@ description and its stamps are the local clock itself (after LSL's clock correct
 
 from __future__ import annotations
 
+import logging
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import sklearn
 
-__all__ = ["StreamClock", "TrialRecord", "fast_checks", "fit_in_thread", "latency_summary",
-           "timing_description"]
+__all__ = ["StreamClock", "TrialRecord", "discard_unconfirmed", "fast_checks", "fit_in_thread",
+           "latency_summary", "timing_description"]
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -152,3 +156,18 @@ def fit_in_thread(work: Callable[[], dict[str, Any]],
     thread = threading.Thread(target=guarded, name="calibration-fit", daemon=True)
     thread.start()
     return thread
+
+
+def discard_unconfirmed(paths: Iterable[Path]) -> None:
+    """Remove detector files that no calibration checkpoint confirms, before a fit.
+
+    The fit's thread writes the detector files (each whole or not at all) and the loop
+    then commits the calibration's checkpoint. Files that exist when a fit starts are
+    unconfirmed: a fit that failed after writing one of them, or a run stopped between
+    the files and the checkpoint (its resume fits again on the same stored trials, with
+    the same seeds).
+    """
+    for path in paths:
+        if path.exists():
+            logger.warning("%s has no calibration checkpoint: it is fitted again", path.name)
+            path.unlink()

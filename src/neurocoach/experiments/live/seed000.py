@@ -45,7 +45,12 @@ from neurocoach.bci.lsl import THROW_CHANNELS, throw_from_vector
 from neurocoach.eeg import detectors as det
 from neurocoach.eeg.persistence import load_detector, save_detector
 from neurocoach.eeg.simulate import SEED000_CHANNELS
-from neurocoach.experiments.live.common import TrialRecord, fast_checks, fit_in_thread
+from neurocoach.experiments.live.common import (
+    TrialRecord,
+    discard_unconfirmed,
+    fast_checks,
+    fit_in_thread,
+)
 from neurocoach.experiments.seed000.study import learn_from_trial
 from neurocoach.learn.automaton import LearningAutomaton
 from neurocoach.learn.quantise import ActionQuantiser
@@ -371,6 +376,9 @@ class Seed000Live:
         X_errp = np.stack(c["errp"])
         actions = np.stack(c["actions"])
         rng = keyed_generator(self.engine.rng_seed, 8, 0)
+        paths = {name: self.engine.save_detector_path(name) for name in (_ERD, _ERRP)}
+        discard_unconfirmed(paths.values())  # a fit before this one failed, or a run stopped
+        fs = self.engine.sfreq_hz
 
         def work() -> dict[str, Any]:
             erd, errp = det.make_detector_pair("paper" if self.config.decoder == "seed"
@@ -381,6 +389,10 @@ class Seed000Live:
                 metrics[name] = {k: v for k, v in scores.items() if k != "y_pred"}
             erd.fit(X_erd, y_erd)
             errp.fit(X_errp, y)
+            # written here, not on the loop's thread: a save takes 0.1-0.3 s
+            for name, pipe, task in ((_ERD, erd, "erd"), (_ERRP, errp, "errp")):
+                save_detector(paths[name], pipe, channels=self.channels, sfreq_hz=fs,
+                              task=task)
             return {"erd": erd, "errp": errp, "metrics": metrics, "n": len(y),
                     "quantiser": ActionQuantiser.from_samples(actions, 2)}
 
@@ -400,10 +412,6 @@ class Seed000Live:
                               "calibrating on more trials")
             return
         self.quantiser, self.calibration_metrics = fitted["quantiser"], fitted["metrics"]
-        fs = self.engine.sfreq_hz
-        for name, pipe, task in ((_ERD, fitted["erd"], "erd"), (_ERRP, fitted["errp"], "errp")):
-            save_detector(self.engine.save_detector_path(name), pipe, channels=self.channels,
-                          sfreq_hz=fs, task=task)
         self.engine.store.save_checkpoint(
             self.engine.run_id, "seed000_calibration", fitted["n"],
             {"quantiser_low": self.quantiser.low, "quantiser_high": self.quantiser.high,
@@ -482,7 +490,8 @@ class Seed000Live:
                                     channels=self.channels, sfreq_hz=fs)
             self._start_online(FeedbackDecoder(erd, errp))
         elif self.n_used_calibration >= self.config.calibration_trials:
-            self._fit(wait=True)
+            # the loop reads on while it fits, unless decided trials wait for the learner
+            self._fit(wait=any(r["phase"] == "online" for r, _ in stored))
         for record, _ in stored:
             if record["phase"] != "online":
                 continue

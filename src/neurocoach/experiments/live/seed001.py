@@ -50,7 +50,12 @@ from neurocoach.bci.live.buffer import SampleBuffer, WindowRefused
 from neurocoach.bci.live.filters import StreamingFilter, butter_bandpass_sos, notch_sos
 from neurocoach.eeg.persistence import load_detector, save_detector
 from neurocoach.eeg.simulate_seed001 import SEED001_CHANNELS
-from neurocoach.experiments.live.common import TrialRecord, fast_checks, fit_in_thread
+from neurocoach.experiments.live.common import (
+    TrialRecord,
+    discard_unconfirmed,
+    fast_checks,
+    fit_in_thread,
+)
 from neurocoach.experiments.seed001.simulation import make_seed001_decoder
 from neurocoach.learn.basket_adaptive import AdaptiveConfig, run_target_adaptive
 from neurocoach.learn.basket_learners import (
@@ -424,6 +429,8 @@ class Seed001Live:
         fs = self.engine.sfreq_hz
         seed_fit = int(keyed_generator(self.rng_seed, 9, 2).integers(2**31))
         seed_cv = int(keyed_generator(self.rng_seed, 9, 3).integers(2**31))
+        path = self.engine.save_detector_path(_DECODER)
+        discard_unconfirmed([path])  # a fit before this one failed, or a run stopped
 
         def work() -> dict[str, Any]:
             decoder = make_seed001_decoder(list(self.channels), fs,
@@ -438,6 +445,9 @@ class Seed001Live:
             else:
                 confusion = np.full((N_BASKETS, N_BASKETS), 1.0 / N_BASKETS)
             decoder.fit(X, y)
+            # written here, not on the loop's thread: a save takes 0.1-0.3 s
+            save_detector(path, decoder, channels=list(self.channels), sfreq_hz=fs,
+                          task="errp5", classes=list(CLASS_NAMES))
             return {"decoder": decoder, "confusion": confusion, "n": len(y)}
 
         self._fitted = None
@@ -455,9 +465,6 @@ class Seed001Live:
                               f"({'no result' if fitted is None else fitted['error']})",
                               "calibrating on more trials")
             return
-        save_detector(self.engine.save_detector_path(_DECODER), fitted["decoder"],
-                      channels=list(self.channels), sfreq_hz=self.engine.sfreq_hz,
-                      task="errp5", classes=list(CLASS_NAMES))
         self.engine.store.save_checkpoint(self.engine.run_id, "seed001_calibration",
                                           fitted["n"], {"confusion": fitted["confusion"]})
         self._start_online(fitted["decoder"], fitted["confusion"])
@@ -503,7 +510,8 @@ class Seed001Live:
                                        sfreq_hz=self.engine.sfreq_hz)
             self._start_online(decoder, saved[1]["confusion"])
         elif len(self.calibration_labels) >= self.config.calibration_trials:
-            self._fit(wait=True)
+            # the loop reads on while it fits, unless decided moves wait for the learner
+            self._fit(wait=any(r["phase"] == "online" for r, _ in stored))
         for record, _ in stored:
             if record["phase"] != "online":
                 continue

@@ -35,6 +35,7 @@ import neurocoach.world  # noqa: F401  (registers the environments)
 from neurocoach._validate import InputError, check_fraction, check_option
 from neurocoach.bci.eeg_reward import DecodedOutcomeReward
 from neurocoach.experiments.seed002.config import env_kwargs
+from neurocoach.experiments.seed002.prioritised import BallMovedReplayBuffer
 from neurocoach.world.precision_ball.env import PrecisionBallEnv
 
 logger = logging.getLogger(__name__)
@@ -236,8 +237,13 @@ def make_vec_env(stage: int, condition: str, n_envs: int, seed: int,
 
 
 def her_kwargs(settings: dict[str, Any]) -> dict[str, Any]:
-    """SB3's keyword arguments for hindsight relabelling with the study's settings."""
-    return {"replay_buffer_class": HerReplayBuffer,
-            "replay_buffer_kwargs": {"n_sampled_goal": int(settings["n_sampled_goal"]),
-                                     "goal_selection_strategy": settings["replay_strategy"],
-                                     "copy_info_dict": bool(settings["her_copy_info"])}}
+    """SB3's keyword arguments for hindsight relabelling with the study's settings
+    (with ``moved_batch_fraction``: a
+    :class:`~neurocoach.experiments.seed002.prioritised.BallMovedReplayBuffer`)."""
+    buffer = {"n_sampled_goal": int(settings["n_sampled_goal"]),
+              "goal_selection_strategy": settings["replay_strategy"],
+              "copy_info_dict": bool(settings["her_copy_info"])}
+    if "moved_batch_fraction" in settings:
+        buffer["moved_batch_fraction"] = float(settings["moved_batch_fraction"])
+        return {"replay_buffer_class": BallMovedReplayBuffer, "replay_buffer_kwargs": buffer}
+    return {"replay_buffer_class": HerReplayBuffer, "replay_buffer_kwargs": buffer}

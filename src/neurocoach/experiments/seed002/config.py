@@ -159,6 +159,30 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                                                "gripper 0.07-0.12 m from the red ball); "
                                                "test episodes keep v0's starts")},
     },
+    # issue 23's third: a curriculum from stage 2, the jack's spawn region widened
+    "ddpg_her_curriculum": {
+        "class": "BaselinesDDPG", "her": True, "stages": (3,),
+        "settings": {**_BASELINES_DDPG_HER,
+                     "train_jack_spread": (0.0, _OURS + ": training starts on stage 2's "
+                                           "jacks (within reach), so the run starts from "
+                                           "its own stage-2 policy; test episodes keep "
+                                           "v0's (jack_spread 1)"),
+                     "jack_spread_widen": ((0.2, 0.8), _OURS + ": the jack's region widens "
+                                           "linearly to v0's whole court between 20 % "
+                                           "and 80 % of the run's steps (Bengio et al. "
+                                           "2009's curriculum: easy examples first)")},
+    },
+    # issue 23's fourth: half of each batch from episodes in which the red ball moved
+    "ddpg_her_ball_moved": {
+        "class": "BaselinesDDPG", "her": True, "stages": (2, 3),
+        "settings": {**_BASELINES_DDPG_HER,
+                     "moved_batch_fraction": (0.5, "Zhao and Tresp 2018 (energy-based "
+                                              "hindsight prioritisation) draw episodes in "
+                                              "which the object moved more often; here "
+                                              "half of each batch comes from episodes in "
+                                              "which the red ball moved over 0.01 m "
+                                              "(stages 2-3: the achieved goal is the ball)")},
+    },
     "ddpg_her_demo": {
         "class": "DemoDDPG", "her": True,
         "settings": {**_BASELINES_DDPG_HER,
@@ -400,7 +424,8 @@ def env_options(settings: dict[str, Any] | None) -> dict[str, Any]:
 #: Settings that change the training environments only (setting -> env keyword):
 #: evaluation and test episodes always play ``neurocoach/PrecisionBall-v0``'s rules.
 TRAIN_ENV_SETTINGS = {"train_our_penalties": "our_penalties",
-                      "train_near_ball_start": "near_ball_start"}
+                      "train_near_ball_start": "near_ball_start",
+                      "train_jack_spread": "jack_spread"}
 
 
 def train_env_options(settings: dict[str, Any] | None) -> dict[str, Any]:

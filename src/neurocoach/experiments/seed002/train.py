@@ -41,13 +41,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
 from neurocoach._validate import InputError
 from neurocoach.experiments.seed002 import agents, models
 from neurocoach.experiments.seed002 import config as cfg
+from neurocoach.experiments.seed002.curriculum import JackSpreadSchedule, jack_spread_at
 from neurocoach.experiments.seed002.demos import attach_demonstrations
 from neurocoach.experiments.seed002.runs import (
     CHECKPOINT_DIR,
@@ -283,9 +284,12 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
         state = read_checkpoint_state(ckpt, spec.run_id)  # refuses files it did not seal
         resumed_from = int(state["timesteps"])
         env_seed += resumed_from  # fresh episodes after the resume
+    train_options = cfg.train_env_options(settings)
+    widen = settings.get("jack_spread_widen")
+    if widen is not None:  # the curriculum's spread where the run stands
+        train_options["jack_spread"] = jack_spread_at(resumed_from or 0, total_timesteps, widen)
     venv = agents.make_vec_env(spec.stage, spec.condition, n_envs, env_seed, eeg=eeg,
-                               eeg_seed=eeg_seq, subproc=subproc,
-                               env_options=cfg.train_env_options(settings))
+                               eeg_seed=eeg_seq, subproc=subproc, env_options=train_options)
     if ckpt is not None:
         try:  # sealed, so this user's own files; still, a truncated one is one line
             if settings.get("normalize"):
@@ -339,7 +343,9 @@ def train_run(spec: RunSpec, run_dir: Path, *, algo_class: str, her: bool,
     # BC learns from the demonstrations alone (its pretraining): no environment step
     remaining = 0 if algo_class == "BC" else int(total_timesteps) - int(model.num_timesteps)
     if remaining > 0:
-        model.learn(total_timesteps=remaining, callback=recorder,
+        callback = recorder if widen is None else CallbackList(
+            [JackSpreadSchedule(total_timesteps, widen), recorder])
+        model.learn(total_timesteps=remaining, callback=callback,
                     reset_num_timesteps=ckpt is None)
     else:
         recorder.init_callback(model)  # what learn would have done, for the evaluation

@@ -75,6 +75,11 @@ Dynamics and reward (seed 002, Section IV)
   are placed, and the jack and the blue balls are placed clear of it. Andrychowicz et
   al. (2017) start half of pick-and-place's training episodes with the object in hand.
   ``0`` (v0's) draws nothing more, so its episodes are unchanged.
+* ``jack_spread=w`` (stage 3, a training-time curriculum, issue 23): the jack appears in
+  the rectangle whose bounds lie ``w`` of the way from stage 2's (within reach) to stage
+  3's (the court less 0.10 m): stage 2's jack at ``0``, v0's at ``1`` (the default, whose
+  episodes are unchanged). :meth:`PrecisionBallEnv.set_jack_spread` changes it between
+  episodes, so a training run can widen it as it learns.
 * ``modified_reward=True`` (stages 2 and 3): the seed's modified reward, success only
   when the red ball is also at least as close to the jack as the opponent's closest
   ball.
@@ -434,6 +439,9 @@ class PrecisionBallEnv(PrecisionBallBase):
     near_ball_start : float, default 0.0
         Fraction of episodes, [0, 1], whose gripper starts near the red ball (the
         module docstring; a training-time start distribution).
+    jack_spread : float, default 1.0
+        Stage 3's jack region, [0, 1] of the way from stage 2's to v0's (the module
+        docstring; a training-time curriculum). Stages 1-2 take 1.0 only.
     observe_opponents : bool, default False
         Add ``"opponents"`` (3 n_opponent,) to the observation: every blue ball's
         centre (m, x y z per ball, in a fixed order), zeros for a ball off the court.
@@ -457,8 +465,10 @@ class PrecisionBallEnv(PrecisionBallBase):
                  modified_reward: bool = False, time_limit_steps: int = TIME_LIMIT_STEPS,
                  render_mode: str | None = None, width: int = 480, height: int = 480,
                  observe_opponents: bool = False, our_penalties: bool = True,
-                 near_ball_start: float = 0.0) -> None:
+                 near_ball_start: float = 0.0, jack_spread: float = 1.0) -> None:
         self.stage = check_stage(stage)
+        self.jack_spread = 1.0
+        self.set_jack_spread(jack_spread)
         self.near_ball_start = check_float("near_ball_start", near_ball_start,
                                            min_value=0.0, max_value=1.0)
         if not isinstance(our_penalties, (bool, np.bool_)):
@@ -483,12 +493,25 @@ class PrecisionBallEnv(PrecisionBallBase):
                             "time_limit_steps": self.time_limit_steps,
                             "observe_opponents": bool(observe_opponents),
                             "our_penalties": self.our_penalties,
-                            "near_ball_start": self.near_ball_start}
+                            "near_ball_start": self.near_ball_start,
+                            "jack_spread": self.jack_spread}
         self._setup(config, render_mode, width, height, observe_opponents)
         radii = self.sim.radii
         red_r = float(radii[self._active_red])
         self.distance_threshold = SURFACE_GAP_THRESHOLD_M + red_r + (
             0.0 if self.stage == 1 else float(radii[0]))
+
+    def set_jack_spread(self, jack_spread: float) -> None:
+        """Where the next episodes' jack appears (stage 3): ``jack_spread`` in [0, 1] of
+        the way from stage 2's region to v0's."""
+        spread = check_float("jack_spread", jack_spread, min_value=0.0, max_value=1.0)
+        if spread != 1.0 and self.stage != 3:
+            raise InputError(f"jack_spread widens stage 3's jack region; got {spread:g} at "
+                             f"stage {self.stage} (use stage 3, or 1.0).",
+                             parameter="jack_spread")
+        self.jack_spread = spread
+        if hasattr(self, "init_kwargs"):
+            self.init_kwargs["jack_spread"] = spread  # the settings it plays now
 
     def _goals(self, pos: np.ndarray, grip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self.stage == 1:
@@ -514,7 +537,9 @@ class PrecisionBallEnv(PrecisionBallBase):
             sim.move_gripper(np.array([grip_xy[0], grip_xy[1], COURT_TOP_Z + radii[red]]))
         jack_xy = self._option_xy(options, "jack_xy")
         if jack_xy is None:
-            region = JACK_SPAWN_STAGE2 if self.stage == 2 else COURT_SPAWN
+            region = (JACK_SPAWN_STAGE2 if self.stage == 2
+                      else COURT_SPAWN if self.jack_spread == 1.0
+                      else JACK_SPAWN_STAGE2.toward(COURT_SPAWN, self.jack_spread))
             clear = _BALL_CLEARANCE_M if self.stage == 1 else _JACK_CLEARANCE_M
             jack_xy = self._free_spot(region, radii[0], [(red_xy, radii[red])], clear,
                                       grip_xy)

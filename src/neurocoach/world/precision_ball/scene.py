@@ -109,6 +109,16 @@ class Region:
         """One uniform point (2,) of the rectangle."""
         return np.array([rng.uniform(*self.x), rng.uniform(*self.y)])
 
+    def toward(self, other: Region, fraction: float) -> Region:
+        """The rectangle whose bounds lie ``fraction`` of the way to ``other``'s: itself
+        at 0, exactly ``other`` at 1."""
+        f = float(fraction)
+
+        def mix(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+            return ((1.0 - f) * a[0] + f * b[0], (1.0 - f) * a[1] + f * b[1])
+
+        return Region(x=mix(self.x, other.x), y=mix(self.y, other.y))
+
 
 #: Centre of the court's top (m): FetchSlide's ``table0`` body.
 COURT_CENTER_XY = (1.32441906, 0.75018422)

@@ -120,3 +120,76 @@ def test_a_detector_whose_dump_fails_leaves_no_file(tmp_path, monkeypatch):
     persistence.save_detector(target, lda, channels=["Cz"], sfreq_hz=256.0)
     with pytest.raises(InputError, match="never overwritten"):
         persistence.save_detector(target, lda, channels=["Cz"], sfreq_hz=256.0)
+
+
+def test_a_decoder_that_cannot_be_saved_goes_online_without_a_checkpoint(tmp_path,
+                                                                         monkeypatch):
+    """A full disk does not stop the session or make it calibrate for ever: the fault is
+    told, no checkpoint confirms a file that is not there, a resume fits again."""
+    paradigm = _paradigm(tmp_path)
+
+    def full_disk(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(live001, "save_detector", full_disk)
+    paradigm.restore(_calibration_trials(paradigm, N_CALIBRATION))
+    paradigm._fitting.join(60.0)
+    paradigm._finish_fit()
+    assert paradigm.phase == "online"
+    (kind, detail, action), = paradigm.engine.faults
+    assert kind == "calibration" and "No space left" in detail and "in memory" in action
+    assert paradigm.engine.store.load_checkpoint(paradigm.engine.run_id,
+                                                 "seed001_calibration") is None
+    paradigm.learner.close()
+
+
+def test_seed000_s_fit_writes_both_detectors_off_the_loop_and_a_lone_one_is_refitted(
+        tmp_path, monkeypatch):
+    from neurocoach.experiments.live import seed000 as live000
+
+    config = lab_config("seed000", "x", calibration=12, online=3)
+    engine = _engine(tmp_path)
+    engine.sfreq_hz = 200.0
+    paradigm = live000.Seed000Live(config, 0, engine)
+    rng = np.random.default_rng(3)
+    n_ch, n = len(paradigm.channels), paradigm.n_rest + paradigm.n_mpe + paradigm.n_errp
+    stored = []
+    for trial in range(12):
+        miss = trial % 2 == 1
+        window = rng.normal(0.0, 1.0, (n_ch, n))
+        window[:, paradigm.n_rest:paradigm.n_rest + paradigm.n_mpe] *= 0.3  # an ERD
+        window[:, -paradigm.n_errp:] += 3.0 * miss  # an ErrP
+        stored.append(({"trial": trial, "phase": "calibration", "excluded": False,
+                        "truth": "miss" if miss else "hit"},
+                       {"errp": window.astype(np.float32), "throw": rng.uniform(0, 1, 18)}))
+    erd_path = engine.save_detector_path(live000._ERD)
+    erd_path.write_bytes(b"the ERD file of a fit whose ErrP file never landed")
+    (tmp_path / f".{erd_path.name}.x1.tmp").write_bytes(b"a save cut short")
+    saved_on = []
+    real_save = live000.save_detector
+
+    def spy(*args, **kwargs):
+        saved_on.append(threading.current_thread().name)
+        return real_save(*args, **kwargs)
+
+    monkeypatch.setattr(live000, "save_detector", spy)
+    paradigm.restore(stored)
+    assert paradigm.phase == "fitting"  # no checkpoint: fitted again, in the background
+    paradigm._fitting.join(60.0)
+    paradigm._finish_fit()
+    assert saved_on == ["calibration-fit"] * 2 and paradigm.engine.faults == []
+    assert paradigm.phase == "online"
+    assert sorted(p.name for p in tmp_path.glob("*.skops")) == ["erd_detector.skops",
+                                                                "errp_detector.skops"]
+    assert not list(tmp_path.glob(".*.tmp"))
+    for name in (live000._ERD, live000._ERRP):
+        load_detector(engine.save_detector_path(name), channels=list(paradigm.channels),
+                      sfreq_hz=200.0)
+    # a checkpoint whose ErrP file is gone: fitted again, not a crash on loading it
+    engine.save_detector_path(live000._ERRP).unlink()
+    again = live000.Seed000Live(config, 0, engine)
+    again.restore(stored)
+    assert again.phase == "fitting"
+    again._fitting.join(60.0)
+    again._finish_fit()
+    assert again.phase == "online" and engine.save_detector_path(live000._ERRP).exists()

@@ -116,6 +116,18 @@ def write_exclusive(path: Path, write: Callable[[BinaryIO], None]) -> None:
     The bytes go to a temporary file in the same directory, which is then linked to
     ``path`` (an operation that fails if ``path`` exists), so a reader, or a run resumed
     after a crash, sees either no file or the whole file.
+
+    Parameters
+    ----------
+    path : Path
+        The file to create.
+    write : callable
+        ``write(handle)`` writes the bytes to a binary file handle.
+
+    Raises
+    ------
+    InputError
+        If ``path`` exists (before or while writing).
     """
     path = Path(path)
     if path.exists():

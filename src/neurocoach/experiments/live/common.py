@@ -23,7 +23,7 @@ import numpy as np
 import sklearn
 
 __all__ = ["StreamClock", "TrialRecord", "discard_unconfirmed", "fast_checks", "fit_in_thread",
-           "latency_summary", "timing_description"]
+           "latency_summary", "save_fitted", "timing_description", "wait_for_fit"]
 
 logger = logging.getLogger(__name__)
 
@@ -165,9 +165,58 @@ def discard_unconfirmed(paths: Iterable[Path]) -> None:
     then commits the calibration's checkpoint. Files that exist when a fit starts are
     unconfirmed: a fit that failed after writing one of them, or a run stopped between
     the files and the checkpoint (its resume fits again on the same stored trials, with
-    the same seeds).
+    the same seeds). The temporary files of a save cut short go too.
+
+    Parameters
+    ----------
+    paths : iterable of Path
+        The detector files a fit is about to write (``<name>.skops``).
     """
     for path in paths:
+        for stale in path.parent.glob(f".{path.name}.*.tmp"):
+            stale.unlink(missing_ok=True)
         if path.exists():
             logger.warning("%s has no calibration checkpoint: it is fitted again", path.name)
             path.unlink()
+
+
+def save_fitted(save: Callable[[], None]) -> str | None:
+    """Write a fit's detectors (in the fit's thread); an ``OSError`` comes back as text.
+
+    A detector that cannot be written (a full disk, a read-only directory) does not
+    stop the session: it goes online with the detectors it holds, commits no
+    calibration checkpoint, and a resumed run fits them again from the stored trials.
+
+    Parameters
+    ----------
+    save : callable
+        Writes every detector of the fit.
+
+    Returns
+    -------
+    str or None
+        ``"<type>: <message>"`` of the failure; None when all were written.
+    """
+    try:
+        save()
+    except OSError as err:
+        return f"{type(err).__name__}: {err}"
+    return None
+
+
+def wait_for_fit(thread: threading.Thread | None, timeout_s: float = 60.0) -> None:
+    """Let a session's fit end before the session does (its thread writes files).
+
+    Parameters
+    ----------
+    thread : threading.Thread or None
+        The paradigm's fitting thread, None when it fits nothing.
+    timeout_s : float
+        Longest wait, s; a fit still running then is reported and left.
+    """
+    if thread is None:
+        return
+    thread.join(timeout_s)
+    if thread.is_alive():
+        logger.warning("the calibration fit still runs after %.0f s; the session ends "
+                       "without it", timeout_s)

@@ -50,6 +50,7 @@ from neurocoach.experiments.live.common import (
     discard_unconfirmed,
     fast_checks,
     fit_in_thread,
+    save_fitted,
 )
 from neurocoach.experiments.seed000.study import learn_from_trial
 from neurocoach.learn.automaton import LearningAutomaton
@@ -125,6 +126,11 @@ class Seed000Live:
         self.outcomes: list[tuple[float, str]] = []
 
     # ------------------------------------------------------------------ facts
+    @property
+    def fitting_thread(self) -> threading.Thread | None:
+        """The calibration fit's thread while one runs (it writes the detectors)."""
+        return self._fitting
+
     @property
     def phase(self) -> str:
         if self._fitting is not None:
@@ -389,12 +395,14 @@ class Seed000Live:
                 metrics[name] = {k: v for k, v in scores.items() if k != "y_pred"}
             erd.fit(X_erd, y_erd)
             errp.fit(X_errp, y)
-            # written here, not on the loop's thread: a save takes 0.1-0.3 s
-            for name, pipe, task in ((_ERD, erd, "erd"), (_ERRP, errp, "errp")):
-                save_detector(paths[name], pipe, channels=self.channels, sfreq_hz=fs,
-                              task=task)
+            def save() -> None:  # here, not on the loop's thread: a save takes 0.1-0.3 s
+                for name, pipe, task in ((_ERD, erd, "erd"), (_ERRP, errp, "errp")):
+                    save_detector(paths[name], pipe, channels=self.channels, sfreq_hz=fs,
+                                  task=task)
+
             return {"erd": erd, "errp": errp, "metrics": metrics, "n": len(y),
-                    "quantiser": ActionQuantiser.from_samples(actions, 2)}
+                    "quantiser": ActionQuantiser.from_samples(actions, 2),
+                    "unsaved": save_fitted(save)}
 
         self._fitted = None
         self._fitting = fit_in_thread(work, lambda result: setattr(self, "_fitted", result))
@@ -412,10 +420,15 @@ class Seed000Live:
                               "calibrating on more trials")
             return
         self.quantiser, self.calibration_metrics = fitted["quantiser"], fitted["metrics"]
-        self.engine.store.save_checkpoint(
-            self.engine.run_id, "seed000_calibration", fitted["n"],
-            {"quantiser_low": self.quantiser.low, "quantiser_high": self.quantiser.high,
-             "bins_per_dim": np.array(self.quantiser.bins_per_dim)})
+        if fitted["unsaved"] is not None:
+            self.engine.fault("calibration", "the detectors could not be saved "
+                              f"({fitted['unsaved']})", "going online with them in memory; "
+                              "a resume fits them again from the stored trials")
+        else:
+            self.engine.store.save_checkpoint(
+                self.engine.run_id, "seed000_calibration", fitted["n"],
+                {"quantiser_low": self.quantiser.low, "quantiser_high": self.quantiser.high,
+                 "bins_per_dim": np.array(self.quantiser.bins_per_dim)})
         self._start_online(FeedbackDecoder(fitted["erd"], fitted["errp"]))
         logger.info("calibrated on %d trials: ERD/ERS %.2f, ErrP %.2f (5-fold)", fitted["n"],
                     self.calibration_metrics["erd"]["accuracy"],
@@ -479,15 +492,14 @@ class Seed000Live:
                 self._add_calibration(windows["errp"].astype(float),
                                       record.get("truth") == "miss", windows["throw"])
         saved = self.engine.store.load_checkpoint(self.engine.run_id, "seed000_calibration")
-        erd_path = self.engine.save_detector_path(_ERD)
-        if saved is not None and erd_path.exists():
+        erd_path, errp_path = (self.engine.save_detector_path(n) for n in (_ERD, _ERRP))
+        if saved is not None and erd_path.exists() and errp_path.exists():
             _, arrays = saved
             self.quantiser = ActionQuantiser(arrays["quantiser_low"], arrays["quantiser_high"],
                                              int(arrays["bins_per_dim"]))
             fs = self.engine.sfreq_hz
             erd, _ = load_detector(erd_path, channels=self.channels, sfreq_hz=fs)
-            errp, _ = load_detector(self.engine.save_detector_path(_ERRP),
-                                    channels=self.channels, sfreq_hz=fs)
+            errp, _ = load_detector(errp_path, channels=self.channels, sfreq_hz=fs)
             self._start_online(FeedbackDecoder(erd, errp))
         elif self.n_used_calibration >= self.config.calibration_trials:
             # the loop reads on while it fits, unless decided trials wait for the learner

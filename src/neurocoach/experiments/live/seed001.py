@@ -55,6 +55,7 @@ from neurocoach.experiments.live.common import (
     discard_unconfirmed,
     fast_checks,
     fit_in_thread,
+    save_fitted,
 )
 from neurocoach.experiments.seed001.simulation import make_seed001_decoder
 from neurocoach.learn.basket_adaptive import AdaptiveConfig, run_target_adaptive
@@ -194,6 +195,11 @@ class Seed001Live:
         self._robot_refused = False
 
     # ------------------------------------------------------------------ facts
+    @property
+    def fitting_thread(self) -> threading.Thread | None:
+        """The calibration fit's thread while one runs (it writes the detectors)."""
+        return self._fitting
+
     @property
     def phase(self) -> str:
         if self._fitting is not None:
@@ -446,9 +452,11 @@ class Seed001Live:
                 confusion = np.full((N_BASKETS, N_BASKETS), 1.0 / N_BASKETS)
             decoder.fit(X, y)
             # written here, not on the loop's thread: a save takes 0.1-0.3 s
-            save_detector(path, decoder, channels=list(self.channels), sfreq_hz=fs,
-                          task="errp5", classes=list(CLASS_NAMES))
-            return {"decoder": decoder, "confusion": confusion, "n": len(y)}
+            unsaved = save_fitted(lambda: save_detector(
+                path, decoder, channels=list(self.channels), sfreq_hz=fs, task="errp5",
+                classes=list(CLASS_NAMES)))
+            return {"decoder": decoder, "confusion": confusion, "n": len(y),
+                    "unsaved": unsaved}
 
         self._fitted = None
         self._fitting = fit_in_thread(work, lambda result: setattr(self, "_fitted", result))
@@ -465,8 +473,13 @@ class Seed001Live:
                               f"({'no result' if fitted is None else fitted['error']})",
                               "calibrating on more trials")
             return
-        self.engine.store.save_checkpoint(self.engine.run_id, "seed001_calibration",
-                                          fitted["n"], {"confusion": fitted["confusion"]})
+        if fitted["unsaved"] is not None:
+            self.engine.fault("calibration", "the decoder could not be saved "
+                              f"({fitted['unsaved']})", "going online with it in memory; "
+                              "a resume fits it again from the stored trials")
+        else:
+            self.engine.store.save_checkpoint(self.engine.run_id, "seed001_calibration",
+                                              fitted["n"], {"confusion": fitted["confusion"]})
         self._start_online(fitted["decoder"], fitted["confusion"])
 
     def _start_online(self, decoder, confusion: np.ndarray) -> None:

@@ -42,7 +42,12 @@ from neurocoach.bci.live.filters import channel_quality
 from neurocoach.bci.live.outlets import MarkerOutlet, output_streams
 from neurocoach.bci.live.recording import XDFRecorder
 from neurocoach.bci.live.streams import PinnedInlet
-from neurocoach.experiments.live.common import StreamClock, TrialRecord, latency_summary
+from neurocoach.experiments.live.common import (
+    StreamClock,
+    TrialRecord,
+    latency_summary,
+    wait_for_fit,
+)
 from neurocoach.store import run_dir as rd
 from neurocoach.store import run_store
 
@@ -440,6 +445,7 @@ class LiveSession:
             self._decisions.push({"event": "complete"})
             time.sleep(0.2)  # and the completion markers
         finally:
+            wait_for_fit(self.paradigm.fitting_thread)  # a stop may come while it saves
             if self.robot is not None:
                 self.robot.close()
             if getattr(self, "recorder", None) is not None:

@@ -10,13 +10,17 @@ to 1, v0's whole court, where it stays. Evaluation and test episodes always play
 The schedule is a function of the run's step count, so a resumed run picks it up where it
 stopped. The spread is set at the start of each rollout (Baselines' cycle: one episode per
 environment); an environment resets inside the step that ends its episode, so each new
-value reaches the episodes that begin after that rollout's first reset, one episode
-behind the count.
+value reaches the episodes of the next cycle, one cycle (160 steps) behind the count. A
+resumed run builds its environments at the count's value, so its first cycle is one
+ahead of the uninterrupted run's (whose episodes it does not replay anyway: a resume
+draws fresh ones).
 """
 
 from __future__ import annotations
 
 from stable_baselines3.common.callbacks import BaseCallback
+
+from neurocoach._validate import InputError
 
 __all__ = ["JackSpreadSchedule", "jack_spread_at"]
 
@@ -32,6 +36,9 @@ def jack_spread_at(timesteps: int, total_timesteps: int, widen: tuple[float, flo
         ``end``, linear between.
     """
     start, end = (float(v) for v in widen)
+    if not 0.0 <= start < end <= 1.0:
+        raise InputError(f"jack_spread_widen must be two fractions 0 <= start < end <= 1; "
+                         f"got {tuple(widen)!r}.", parameter="jack_spread_widen")
     done = float(timesteps) / float(total_timesteps)
     return float(min(1.0, max(0.0, (done - start) / (end - start))))
 

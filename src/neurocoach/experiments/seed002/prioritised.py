@@ -32,7 +32,7 @@ __all__ = ["MOVED_TOL_M", "BallMovedReplayBuffer"]
 
 #: How far the achieved goal (stages 2-3: the red ball's centre) must come from its start
 #: for an episode to have moved the ball, m. A resting ball settles within 1e-3 m of its
-#: start (tests/test_seed002_prioritised.py measures it); one struck moves centimetres.
+#: start (tests/test_seed002_prioritised.py measures it); one struck moves decimetres.
 MOVED_TOL_M = 0.01
 
 
@@ -54,7 +54,8 @@ class BallMovedReplayBuffer(HerReplayBuffer):
     episode_moved : ndarray of bool, shape (buffer_size, n_envs)
         Per stored transition: did its episode move the ball (set when it ends).
     n_episodes, n_moved_episodes : int
-        Episodes stored so far, and how many of them moved the ball.
+        Episodes ended in the buffer so far (overwritten ones included), and how many of
+        them moved the ball.
     """
 
     def __init__(self, *args, moved_batch_fraction: float = 0.5, **kwargs) -> None:

@@ -87,3 +87,41 @@ def test_the_errp_decision_is_the_fitted_detector_s_own_predict():
         erd_x = np.ones((40, 1, 1))  # the ERD/ERS stand-in finds a throw in every trial
         decided = [f.errp_detected for f in always.decode_windows(erd_x, X[80:])]
         assert decided == detector.predict(X[80:]).astype(bool).tolist()
+
+
+def test_the_decision_step_by_step_equals_each_pipeline_s_own_calls():
+    """decode_windows runs each fitted pipeline's steps itself (through_steps, the
+    Pipeline's bookkeeping skipped): the ERD/ERS found and the ErrP probability must be
+    the pipelines' own predict and predict_proba / decision_function, value for value,
+    for both of seed 000's pairs, with and without scikit-learn's input checks."""
+    from neurocoach.bci.feedback import through_steps
+    from neurocoach.eeg import detectors as det
+    from neurocoach.eeg.simulate import simulate_trials
+    from neurocoach.experiments.live.common import fast_checks
+
+    rng = np.random.default_rng(4)
+    n = 160
+    throws, errp = rng.random(n) < 0.5, rng.random(n) < 0.5
+    trials = simulate_trials(throws, errp, rng)
+    X_erd, y_erd = det.erd_epochs(trials)
+    order = rng.permutation(len(y_erd))  # throws and rests, mixed
+    X_erd, y_erd = X_erd[order], y_erd[order]
+    X_errp, y_errp = det.errp_epochs(trials, errp)
+    for pair in ("paper", "ours"):
+        erd, errp_det = det.make_detector_pair(pair)
+        erd.fit(X_erd[:120], y_erd[:120])
+        errp_det.fit(X_errp[:100], y_errp[:100])
+        decoder = FeedbackDecoder(erd, errp_det)
+        held_erd, held_errp = X_erd[120:160], X_errp[100:140]
+        for checks in (False, True):
+            with fast_checks() if checks else np.errstate():
+                got = decoder.decode_windows(held_erd, held_errp)
+            assert [f.erd_detected for f in got] == erd.predict(held_erd).astype(bool).tolist()
+            if hasattr(errp_det, "predict_proba") and pair == "ours":
+                p = errp_det.predict_proba(held_errp)[:, 1]
+            else:
+                p = 1.0 / (1.0 + np.exp(-errp_det.decision_function(held_errp)))
+            found = [f.errp_probability for f in got if f.erd_detected]
+            np.testing.assert_array_equal(found, p[erd.predict(held_erd).astype(bool)])
+    final, same = through_steps(MarkerDetector(0), held_erd)  # not a Pipeline: as it is
+    assert isinstance(final, MarkerDetector) and same is held_erd

@@ -29,6 +29,27 @@ def test_windows_in_any_chunking_equal_the_samples_pushed():
         assert (buf.first_stamp, buf.last_stamp) == (t[0], t[-1])
 
 
+def test_index_at_searches_the_ring_as_a_sorted_copy_of_the_kept_stamps_would():
+    """index_at searches the ring's two runs in place; it must find what a search of the
+    kept stamps in order finds, whatever the ring's wrap, with jittered stamps and gaps."""
+    rng = np.random.default_rng(8)
+    x, t = _stream(5000, skip=rng.choice(5000, 40, replace=False))
+    t = t + rng.uniform(-0.2, 0.2, len(t)) / FS  # jitter, still increasing
+    assert np.all(np.diff(t) > 0)
+    buf = SampleBuffer(3, 1 / FS, capacity_s=3.0)  # 600 samples: wraps many times
+    for i in range(0, len(t), 37):
+        buf.extend(x[i:i + 37], t[i:i + 37])
+        first = buf.first_kept
+        kept = t[first:buf.n_received]
+        for query in rng.uniform(kept[0] - 0.1, kept[-1] + 0.05, 30):
+            earliest = query - 0.5 / FS
+            want = None if kept[-1] < earliest else first + int(np.searchsorted(kept,
+                                                                                earliest))
+            assert buf.index_at(query) == want, (i, query)
+        assert buf.index_at(kept[-1]) == buf.n_received - 1
+        assert buf.index_at(kept[0]) == first
+
+
 def test_index_at_finds_the_nearest_sample_whatever_a_small_clock_offset():
     x, t = _stream(400)
     buf = SampleBuffer(3, 1 / FS)

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from sklearn.pipeline import Pipeline
 
 from neurocoach.bci.source import TrialRecording
 
@@ -50,18 +51,46 @@ class Feedback:
         return None if self.reward is None else self.reward > 0
 
 
+def through_steps(detector, X: np.ndarray) -> tuple[object, np.ndarray]:
+    """A fitted pipeline's transforms applied to ``X``; its final estimator and the result.
+
+    What ``Pipeline.predict`` and its kin do first (each step's ``transform`` in turn),
+    called step by step: the same arrays, without the Pipeline's own per-call
+    bookkeeping, about 0.5 ms of each live decision's ERD/ERS and ErrP calls here. A
+    detector that is no Pipeline comes back as it is, with ``X``.
+
+    Parameters
+    ----------
+    detector : fitted sklearn estimator or Pipeline
+    X : ndarray, shape (n_epochs, n_channels, n_times)
+
+    Returns
+    -------
+    final : fitted sklearn estimator
+    Xt : ndarray
+        ``X`` through every step but the last.
+    """
+    if not isinstance(detector, Pipeline):
+        return detector, X
+    for _, step in detector.steps[:-1]:
+        if step is not None and step != "passthrough":
+            X = step.transform(X)
+    return detector.steps[-1][1], X
+
+
 def errp_probability(detector, X: np.ndarray) -> np.ndarray:
     """Return the detector's probability of the error class, shape (n_epochs,).
 
     Uses ``predict_proba`` where the detector has it, else the logistic of
     ``decision_function`` (a score in (0, 1) that crosses 0.5 at the SVM's boundary).
     """
-    if hasattr(detector, "predict_proba"):
+    final, Xt = through_steps(detector, X)
+    if hasattr(final, "predict_proba"):
         try:
-            return detector.predict_proba(X)[:, 1]
+            return final.predict_proba(Xt)[:, 1]
         except AttributeError:  # SVC(probability=False) exposes the name but refuses
             pass
-    return 1.0 / (1.0 + np.exp(-detector.decision_function(X)))
+    return 1.0 / (1.0 + np.exp(-final.decision_function(Xt)))
 
 
 class FeedbackDecoder:
@@ -92,7 +121,8 @@ class FeedbackDecoder:
 
     def decode_windows(self, erd_x: np.ndarray, errp_x: np.ndarray) -> list[Feedback]:
         """Decode already-cut detector inputs, shapes (n, n_channels, n_times)."""
-        erd = self.erd_detector.predict(erd_x).astype(bool)
+        final, erd_xt = through_steps(self.erd_detector, erd_x)
+        erd = final.predict(erd_xt).astype(bool)
         p_error = errp_probability(self.errp_detector, errp_x)
         # the detector's own decision, without running it twice: predict_proba's argmax
         # and the decision function's sign both fall on 0.5 (a tie is class 0 in both)

@@ -115,9 +115,15 @@ class SampleBuffer:
         earliest = time_s - 0.5 * self.interval_s
         if self.n_received == 0 or self.last_stamp is None or self.last_stamp < earliest:
             return None
-        slots = self._slots(self.first_kept, self.n_received)
-        k = int(np.searchsorted(self._stamps[slots], earliest))
-        return self.first_kept + k
+        # the kept stamps, oldest first, are at most two runs of the ring: searched in
+        # place (a copy of the whole ring cost 0.3 ms a call at x50's 1.2 M samples)
+        first, n_kept = self.first_kept, self.n_received - self.first_kept
+        head = first % self.capacity
+        older = self._stamps[head:min(self.capacity, head + n_kept)]
+        if older[-1] >= earliest or len(older) == n_kept:
+            return first + int(np.searchsorted(older, earliest))
+        newer = self._stamps[:n_kept - len(older)]
+        return first + len(older) + int(np.searchsorted(newer, earliest))
 
     def stamp(self, index: int) -> float:
         """Time stamp of the sample with running index ``index`` (it must be kept)."""

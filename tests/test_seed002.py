@@ -27,6 +27,7 @@ from neurocoach.experiments.seed002.models import build_model  # noqa: E402
 from neurocoach.experiments.seed002.reported import SEED002_REPORTED  # noqa: E402
 from neurocoach.experiments.seed002.runs import RunSpec  # noqa: E402
 from neurocoach.experiments.seed002.train import train_run  # noqa: E402
+from progress_helpers import Killed, kill_after  # noqa: E402
 
 app = typer.Typer()
 app.command()(seed002)
@@ -384,18 +385,8 @@ def test_a_run_killed_after_a_checkpoint_resumes_from_it(tmp_path):
                   total_timesteps=480, eval_freq=160, n_eval_episodes=1, n_final_episodes=2,
                   checkpoint_freq=160)
 
-    class Killed(Exception):
-        pass
-
-    seen = [0]
-
-    def kill_after_330(n):
-        seen[0] += n
-        if seen[0] > 330:
-            raise Killed
-
     with pytest.raises(Killed):
-        train_run(spec, tmp_path / spec.run_id, advance=kill_after_330, **kwargs)
+        train_run(spec, tmp_path / spec.run_id, advance=kill_after(330), **kwargs)
     assert not (tmp_path / spec.run_id / "result.json").exists()
     state = json.loads((tmp_path / spec.run_id / "checkpoint" / "state.json").read_text())
     assert state["timesteps"] == 320

@@ -11,6 +11,7 @@ from neurocoach.experiments.seed002 import config as cfg
 from neurocoach.experiments.seed002.curriculum import jack_spread_at
 from neurocoach.world.precision_ball.env import PrecisionBallEnv
 from neurocoach.world.precision_ball.scene import COURT_SPAWN, JACK_SPAWN_STAGE2, REACH
+from progress_helpers import Killed, kill_after
 
 
 def _jacks(env, seeds) -> np.ndarray:
@@ -88,16 +89,6 @@ def test_a_curriculum_run_widens_from_stage_2_to_v0_resumes_on_schedule_and_test
     monkeypatch.setattr(train, "PrecisionBallEnv", env)
     monkeypatch.setattr(agents, "make_vec_env", vec)
 
-    class Killed(Exception):
-        pass
-
-    seen = [0]
-
-    def kill_after_170(n):
-        seen[0] += n
-        if seen[0] > 170:
-            raise Killed
-
     spec = RunSpec("ddpg_her_curriculum", 3, "default:0.1", 0)
     n_envs = int(settings["n_envs"])
     kwargs = dict(algo_class="BaselinesDDPG", her=True, total_timesteps=480, rng_seed=0,
@@ -114,7 +105,7 @@ def test_a_curriculum_run_widens_from_stage_2_to_v0_resumes_on_schedule_and_test
         return [mine[0], *changes[::n_envs]]
 
     with pytest.raises(Killed):
-        train.train_run(spec, tmp_path / spec.run_id, advance=kill_after_170, **kwargs)
+        train.train_run(spec, tmp_path / spec.run_id, advance=kill_after(170), **kwargs)
     # built on stage 2's jacks; a rollout of 80 steps per env starts every 160 steps
     np.testing.assert_allclose(training_values(), [0.0, 0.0, 2 / 3])
     result = train.train_run(spec, tmp_path / spec.run_id, **kwargs)

@@ -15,6 +15,7 @@ from typing import Any, BinaryIO
 from neurocoach._validate import InputError
 
 RESULTS_FILENAME = "results.json"
+_PARTIAL = ".tmp"  # the suffix of write_exclusive's temporary files
 _PACKAGES = ("neurocoach", "numpy", "scipy", "scikit-learn", "mne", "PyWavelets",
              "gymnasium", "mujoco", "dm-control", "gymnasium-robotics", "matplotlib",
              "torch", "stable-baselines3", "sb3-contrib", "mne-lsl")
@@ -132,7 +133,7 @@ def write_exclusive(path: Path, write: Callable[[BinaryIO], None]) -> None:
     path = Path(path)
     if path.exists():
         raise InputError(f"{path} already exists; it is never overwritten.")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=_PARTIAL)
     try:
         umask = os.umask(0)
         os.umask(umask)
@@ -147,6 +148,20 @@ def write_exclusive(path: Path, write: Callable[[BinaryIO], None]) -> None:
             raise InputError(f"{path} already exists; it is never overwritten.") from None
     finally:
         os.unlink(tmp)
+
+
+def remove_partial_writes(path: Path) -> None:
+    """Remove the temporary files that :func:`write_exclusive` calls for ``path`` left
+    behind (a process killed while it wrote them).
+
+    Parameters
+    ----------
+    path : Path
+        The file those writes were for.
+    """
+    path = Path(path)
+    for partial in path.parent.glob(f".{path.name}.*{_PARTIAL}"):
+        partial.unlink(missing_ok=True)
 
 
 def versions() -> dict[str, str]:

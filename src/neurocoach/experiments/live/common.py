@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 import sklearn
 
+from neurocoach.store.run_dir import remove_partial_writes
+
 __all__ = ["StreamClock", "TrialRecord", "discard_unconfirmed", "fast_checks", "fit_in_thread",
            "latency_summary", "save_fitted", "timing_description", "wait_for_fit"]
 
@@ -173,8 +175,7 @@ def discard_unconfirmed(paths: Iterable[Path]) -> None:
         The detector files a fit is about to write (``<name>.skops``).
     """
     for path in paths:
-        for stale in path.parent.glob(f".{path.name}.*.tmp"):
-            stale.unlink(missing_ok=True)
+        remove_partial_writes(path)
         if path.exists():
             logger.warning("%s has no calibration checkpoint: it is fitted again", path.name)
             path.unlink()

@@ -537,8 +537,7 @@ class PrecisionBallEnv(PrecisionBallBase):
             sim.move_gripper(np.array([grip_xy[0], grip_xy[1], COURT_TOP_Z + radii[red]]))
         jack_xy = self._option_xy(options, "jack_xy")
         if jack_xy is None:
-            region = (JACK_SPAWN_STAGE2 if self.stage == 2
-                      else COURT_SPAWN if self.jack_spread == 1.0
+            region = (JACK_SPAWN_STAGE2 if self.stage == 2  # toward(..., 1) is v0's exactly
                       else JACK_SPAWN_STAGE2.toward(COURT_SPAWN, self.jack_spread))
             clear = _BALL_CLEARANCE_M if self.stage == 1 else _JACK_CLEARANCE_M
             jack_xy = self._free_spot(region, radii[0], [(red_xy, radii[red])], clear,

@@ -24,8 +24,9 @@ import sklearn
 
 from neurocoach.store.run_dir import remove_partial_writes
 
-__all__ = ["StreamClock", "TrialRecord", "discard_unconfirmed", "fast_checks", "fit_in_thread",
-           "latency_summary", "save_fitted", "timing_description", "wait_for_fit"]
+__all__ = ["StreamClock", "TrialRecord", "confirm_fit", "discard_unconfirmed", "fast_checks",
+           "fit_in_thread", "latency_summary", "save_fitted", "timing_description",
+           "wait_for_fit"]
 
 logger = logging.getLogger(__name__)
 
@@ -203,6 +204,35 @@ def save_fitted(save: Callable[[], None]) -> str | None:
     except OSError as err:
         return f"{type(err).__name__}: {err}"
     return None
+
+
+def confirm_fit(engine, fitted: dict[str, Any], checkpoint: str,
+                arrays: dict[str, np.ndarray], what: str, held: str) -> None:
+    """Commit a fit's calibration checkpoint, or tell why none confirms its files.
+
+    The checkpoint is what a resume trusts (:func:`discard_unconfirmed`), so it is
+    written only when :func:`save_fitted` wrote every detector; otherwise the fault says
+    so and the session goes online with the detectors in memory.
+
+    Parameters
+    ----------
+    engine : LiveSession
+        The session (its store, run id and fault log).
+    fitted : dict
+        What the fit returned: ``n`` (trials) and ``unsaved`` (None, or the failure).
+    checkpoint : str
+        The checkpoint's name in the run store.
+    arrays : dict of str to ndarray
+        What the checkpoint holds.
+    what, held : str
+        The fault's words for the detectors, e.g. ``"the decoder"`` and ``"it"``.
+    """
+    if fitted["unsaved"] is None:
+        engine.store.save_checkpoint(engine.run_id, checkpoint, fitted["n"], arrays)
+    else:
+        engine.fault("calibration", f"{what} could not be saved ({fitted['unsaved']})",
+                     f"going online with {held} in memory; a resume fits {held} again "
+                     "from the stored trials")
 
 
 def wait_for_fit(thread: threading.Thread | None, timeout_s: float = 60.0) -> None:

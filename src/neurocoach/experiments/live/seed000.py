@@ -47,6 +47,7 @@ from neurocoach.eeg.persistence import load_detector, save_detector
 from neurocoach.eeg.simulate import SEED000_CHANNELS
 from neurocoach.experiments.live.common import (
     TrialRecord,
+    confirm_fit,
     discard_unconfirmed,
     fast_checks,
     fit_in_thread,
@@ -420,15 +421,10 @@ class Seed000Live:
                               "calibrating on more trials")
             return
         self.quantiser, self.calibration_metrics = fitted["quantiser"], fitted["metrics"]
-        if fitted["unsaved"] is not None:
-            self.engine.fault("calibration", "the detectors could not be saved "
-                              f"({fitted['unsaved']})", "going online with them in memory; "
-                              "a resume fits them again from the stored trials")
-        else:
-            self.engine.store.save_checkpoint(
-                self.engine.run_id, "seed000_calibration", fitted["n"],
-                {"quantiser_low": self.quantiser.low, "quantiser_high": self.quantiser.high,
-                 "bins_per_dim": np.array(self.quantiser.bins_per_dim)})
+        confirm_fit(self.engine, fitted, "seed000_calibration",
+                    {"quantiser_low": self.quantiser.low, "quantiser_high": self.quantiser.high,
+                     "bins_per_dim": np.array(self.quantiser.bins_per_dim)},
+                    "the detectors", "them")
         self._start_online(FeedbackDecoder(fitted["erd"], fitted["errp"]))
         logger.info("calibrated on %d trials: ERD/ERS %.2f, ErrP %.2f (5-fold)", fitted["n"],
                     self.calibration_metrics["erd"]["accuracy"],

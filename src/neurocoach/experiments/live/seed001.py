@@ -53,6 +53,7 @@ from neurocoach.eeg.persistence import load_detector, save_detector
 from neurocoach.eeg.simulate_seed001 import SEED001_CHANNELS
 from neurocoach.experiments.live.common import (
     TrialRecord,
+    confirm_fit,
     discard_unconfirmed,
     fast_checks,
     fit_in_thread,
@@ -474,13 +475,8 @@ class Seed001Live:
                               f"({'no result' if fitted is None else fitted['error']})",
                               "calibrating on more trials")
             return
-        if fitted["unsaved"] is not None:
-            self.engine.fault("calibration", "the decoder could not be saved "
-                              f"({fitted['unsaved']})", "going online with it in memory; "
-                              "a resume fits it again from the stored trials")
-        else:
-            self.engine.store.save_checkpoint(self.engine.run_id, "seed001_calibration",
-                                              fitted["n"], {"confusion": fitted["confusion"]})
+        confirm_fit(self.engine, fitted, "seed001_calibration",
+                    {"confusion": fitted["confusion"]}, "the decoder", "it")
         self._start_online(fitted["decoder"], fitted["confusion"])
 
     def _start_online(self, decoder, confusion: np.ndarray) -> None:

@@ -51,7 +51,7 @@ def _find_ocular(ica: mne.preprocessing.ICA, inst: mne.io.BaseRaw | mne.BaseEpoc
     return sorted(found)
 
 
-class OcularICA(TransformerMixin, BaseEstimator):
+class OcularICA(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Remove ocular components found by ICA (MNE), fitted on training epochs.
 
     Parameters

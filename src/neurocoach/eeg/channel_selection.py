@@ -45,7 +45,7 @@ SEED001_CANDIDATE_PAIRS: tuple[tuple[str, str], ...] = SEED001_BIPOLAR_PAIRS + (
 electrodes: its 15 chosen ones first, then 18 other neighbouring pairs."""
 
 
-class AnovaChannelSelector(TransformerMixin, BaseEstimator):
+class AnovaChannelSelector(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Keep the ``n_channels`` channels whose samples differ most between classes.
 
     Parameters

@@ -19,10 +19,9 @@ import logging
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.pipeline import Pipeline
-from sklearn.utils.validation import check_is_fitted
 
 from neurocoach._validate import InputError, check_float, check_int
-from neurocoach.eeg.preprocess import check_epochs, fitted_epochs
+from neurocoach.eeg.preprocess import check_epochs, check_fitted, fitted_epochs
 
 __all__ = ["TimeWindowSamples", "Flatten",
            "make_xdawn_tangent_space"]
@@ -30,7 +29,7 @@ __all__ = ["TimeWindowSamples", "Flatten",
 logger = logging.getLogger(__name__)
 
 
-class TimeWindowSamples(TransformerMixin, BaseEstimator):
+class TimeWindowSamples(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Samples of a post-stimulus window at a lower rate, as a feature vector.
 
     Parameters
@@ -102,7 +101,7 @@ class TimeWindowSamples(TransformerMixin, BaseEstimator):
         return X[:, :, self.start_ : self.stop_ : self.step_].reshape(X.shape[0], -1)
 
 
-class Flatten(TransformerMixin, BaseEstimator):
+class Flatten(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Epochs ``(n, ch, t)`` to rows ``(n, ch * t)`` (channel-major)."""
 
     def fit(self, X: np.ndarray, y: np.ndarray | None = None) -> Flatten:
@@ -113,7 +112,7 @@ class Flatten(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return ``X.reshape(n, -1)``."""
-        check_is_fitted(self)
+        check_fitted(self, "shape_")
         X = check_epochs(X)
         if X.shape[1:] != self.shape_:
             raise InputError(f"epochs of shape {X.shape[1:]}; fitted with {self.shape_}.")

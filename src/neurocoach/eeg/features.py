@@ -44,6 +44,7 @@ tested by hand.
 
 from __future__ import annotations
 
+import functools
 import logging
 import warnings
 from collections.abc import Sequence
@@ -51,10 +52,9 @@ from collections.abc import Sequence
 import numpy as np
 import pywt
 from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.validation import check_is_fitted
 
 from neurocoach._validate import InputError, check_float, check_int, check_option
-from neurocoach.eeg.preprocess import _check_same_channels, check_epochs
+from neurocoach.eeg.preprocess import _check_same_channels, check_epochs, check_fitted
 
 __all__ = ["WaveletEnergy", "AARFeatures", "AAR", "BinMeans", "wavelet_energy_percent",
            "aar_kalman"]
@@ -65,6 +65,12 @@ logger = logging.getLogger(__name__)
 # ---------------------------------------------------------------------------------------
 # wavelets
 # ---------------------------------------------------------------------------------------
+
+
+@functools.cache
+def _discrete_wavelets() -> tuple[str, ...]:
+    """PyWavelets' discrete wavelet names (a list it builds anew on every call)."""
+    return tuple(pywt.wavelist(kind="discrete"))
 
 
 def _wavedec(x: np.ndarray, wavelet: str, level: int, mode: str) -> list[np.ndarray]:
@@ -103,7 +109,7 @@ def wavelet_energy_percent(
     return pct
 
 
-class WaveletEnergy(TransformerMixin, BaseEstimator):
+class WaveletEnergy(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Percentage of wavelet energy in chosen detail levels, per channel.
 
     Parameters
@@ -169,7 +175,7 @@ class WaveletEnergy(TransformerMixin, BaseEstimator):
         self.output = output
 
     def _validate(self) -> tuple[int, list[int]]:
-        check_option("wavelet", self.wavelet, pywt.wavelist(kind="discrete"))
+        check_option("wavelet", self.wavelet, _discrete_wavelets())
         check_option("mode", self.mode, pywt.Modes.modes)
         check_option("include_coefficients", self.include_coefficients, (True, False))
         check_option("output", self.output, ("percent", "log_energy"))
@@ -203,7 +209,7 @@ class WaveletEnergy(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return the features, shape ``(n_epochs, n_features_out_)``."""
-        check_is_fitted(self)
+        check_fitted(self)
         level, details = self._validate()
         X = check_epochs(X)
         _check_same_channels(self, X)
@@ -291,7 +297,7 @@ def aar_kalman(y: np.ndarray, order: int = 7, update_coefficient: float = 0.0085
     return out.transpose(1, 0, 2)
 
 
-class AARFeatures(TransformerMixin, BaseEstimator):
+class AARFeatures(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Adaptive autoregressive parameters per channel (Kalman filter, Schlögl 2000).
 
     Parameters
@@ -356,7 +362,7 @@ class AARFeatures(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return the AAR features, shape (n_epochs, n_channels * order)."""
-        check_is_fitted(self)
+        check_fitted(self)
         order, uc = self._validate()
         X = check_epochs(X)
         _check_same_channels(self, X)
@@ -369,7 +375,7 @@ class AARFeatures(TransformerMixin, BaseEstimator):
         return feats.reshape(n, ch * order)
 
 
-class BinMeans(TransformerMixin, BaseEstimator):
+class BinMeans(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Time-domain features: each channel's mean over consecutive bins of samples.
 
     The classic single-trial ErrP feature (Ferrez & Millán 2008; Chavarriaga, Sobolewski
@@ -399,7 +405,7 @@ class BinMeans(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return bin means, shape (n_epochs, n_channels * (n_times // bin_samples))."""
-        check_is_fitted(self)
+        check_fitted(self)
         X = check_epochs(X)
         if X.shape[1:] != (self.n_channels_in_, self.n_times_in_):
             raise InputError(

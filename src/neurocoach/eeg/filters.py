@@ -108,7 +108,7 @@ def _padlen(sos: np.ndarray) -> int:
     return 3 * (2 * sos.shape[0] + 1)
 
 
-class _SOSFilter(TransformerMixin, BaseEstimator):
+class _SOSFilter(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     def _design(self) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -207,7 +207,7 @@ class Notch(_SOSFilter):
         return notch_sos(freqs, self.sfreq_hz, self.quality)
 
 
-class Resample(TransformerMixin, BaseEstimator):
+class Resample(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Change the sampling rate of epochs.
 
     Parameters

@@ -79,7 +79,7 @@ def channel_indices(channels: Sequence[str], picks: Sequence[str], *, what: str 
     return [channels.index(p) for p in picks]
 
 
-class BipolarMontage(TransformerMixin, BaseEstimator):
+class BipolarMontage(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Bipolar derivations ``anode - cathode`` of epochs.
 
     Parameters

@@ -18,6 +18,15 @@ Why the transformers are not run through
 convention; a 2-D array would be ambiguous (one epoch of channels x times, or many
 epochs of one channel). Their estimator contract (``clone``, ``get_params``, ``fit``
 returns ``self``, ``NotFittedError`` before ``fit``) is tested by hand instead.
+
+The live loop calls these transformers on every window, so their ``transform`` checks
+cost little: none of them names its output features, so they opt out of scikit-learn's
+``set_output`` wrapper (``auto_wrap_output_keys=None``, its documented opt-out; the
+wrapper could not wrap a 3-D array in a DataFrame anyway); :func:`check_fitted` skips
+scikit-learn's fitted check when the transformer's own fitted attribute is there; and
+:func:`check_epochs` leaves out the finiteness scan under scikit-learn's
+``assume_finite`` (as scikit-learn's own ``check_array`` does), which the live loop
+sets for windows its buffer has checked.
 """
 
 from __future__ import annotations
@@ -28,13 +37,15 @@ from collections.abc import Sequence
 
 import numpy as np
 import scipy.signal
+import sklearn
 from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.validation import check_is_fitted
+from sklearn.exceptions import NotFittedError
 
 from neurocoach._validate import InputError, check_float, check_int, check_option
 
 __all__ = [
     "check_epochs",
+    "check_fitted",
     "common_average_reference",
     "chebyshev_bandpass_sos",
     "apply_sos",
@@ -56,7 +67,8 @@ def check_epochs(X: object, name: str = "X") -> np.ndarray:
     Raises
     ------
     InputError
-        If ``X`` is not 3-D, is empty, or holds NaN/inf.
+        If ``X`` is not 3-D, is empty, or holds NaN/inf (not looked for under
+        ``sklearn.config_context(assume_finite=True)``).
     """
     try:
         arr = np.asarray(X, dtype=float)
@@ -69,9 +81,21 @@ def check_epochs(X: object, name: str = "X") -> np.ndarray:
         )
     if arr.shape[0] < 1 or arr.shape[1] < 1 or arr.shape[2] < 1:
         raise InputError(f"{name} must not be empty; got shape {arr.shape}.")
-    if not np.isfinite(arr).all():
+    if not sklearn.get_config()["assume_finite"] and not np.isfinite(arr).all():
         raise InputError(f"{name} must be finite (no NaN or inf).")
     return arr
+
+
+def check_fitted(est: BaseEstimator, attribute: str = "n_channels_in_") -> None:
+    """Raise scikit-learn's ``NotFittedError`` unless ``est`` holds ``attribute``.
+
+    The attribute is one that the transformer's own ``fit`` sets. This is what
+    :func:`sklearn.utils.validation.check_is_fitted` decides for these transformers,
+    without its estimator tags and attribute scan on every call.
+    """
+    if attribute not in vars(est):
+        raise NotFittedError(f"This {type(est).__name__} instance is not fitted yet. Call "
+                             "'fit' with appropriate arguments before using this estimator.")
 
 
 def _check_same_channels(est: BaseEstimator, X: np.ndarray) -> None:
@@ -89,7 +113,7 @@ def fitted_epochs(est: BaseEstimator, X: object) -> np.ndarray:
     not valid epochs or has another channel count than in ``fit``; returns ``X`` as an
     array of shape (n_epochs, n_channels, n_times).
     """
-    check_is_fitted(est)
+    check_fitted(est)
     X = check_epochs(X)
     _check_same_channels(est, X)
     return X
@@ -212,7 +236,7 @@ def apply_sos(
 # ---------------------------------------------------------------------------------------
 
 
-class CommonAverageReference(TransformerMixin, BaseEstimator):
+class CommonAverageReference(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Common average reference of epochs (stateless).
 
     Input and output shape ``(n_epochs, n_channels, n_times)``, volts. See
@@ -236,7 +260,7 @@ class CommonAverageReference(TransformerMixin, BaseEstimator):
         return common_average_reference(X)
 
 
-class ChebyshevBandpass(TransformerMixin, BaseEstimator):
+class ChebyshevBandpass(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Chebyshev type I band-pass of every channel of every epoch.
 
     Parameters
@@ -307,7 +331,7 @@ class ChebyshevBandpass(TransformerMixin, BaseEstimator):
         return apply_sos(self.sos_, X, causal=self.causal, initial_state=self.initial_state)
 
 
-class PickChannels(TransformerMixin, BaseEstimator):
+class PickChannels(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Keep some channels of each epoch, in the given order.
 
     Parameters
@@ -343,7 +367,7 @@ class PickChannels(TransformerMixin, BaseEstimator):
         return X[:, self.indices_, :]
 
 
-class TimeWindow(TransformerMixin, BaseEstimator):
+class TimeWindow(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Crop the time axis of each epoch to ``[start_sample, stop_sample)``.
 
     Parameters
@@ -382,7 +406,7 @@ class TimeWindow(TransformerMixin, BaseEstimator):
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return ``X[:, :, start:stop]``."""
-        check_is_fitted(self)
+        check_fitted(self)
         X = check_epochs(X)
         if X.shape[2] != self.n_times_in_:
             raise InputError(

@@ -17,7 +17,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 __all__ = ["Epochs2D"]
 
 
-class Epochs2D(TransformerMixin, BaseEstimator):
+class Epochs2D(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     """Wrap a transformer of epochs so that it takes and returns 2-D arrays.
 
     Parameters

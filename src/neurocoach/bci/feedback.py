@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from sklearn.pipeline import Pipeline
 
+from neurocoach.bci import readout
 from neurocoach.bci.source import TrialRecording
 
 REWARD = 1.0
@@ -56,8 +57,9 @@ def through_steps(detector, X: np.ndarray) -> tuple[object, np.ndarray]:
 
     What ``Pipeline.predict`` and its kin do first (each step's ``transform`` in turn),
     called step by step: the same arrays, without the Pipeline's own per-call
-    bookkeeping, about 0.5 ms of each live decision's ERD/ERS and ErrP calls here. A
-    detector that is no Pipeline comes back as it is, with ``X``.
+    bookkeeping, about 0.5 ms of each live decision's ERD/ERS and ErrP calls here; a
+    ``StandardScaler`` step from its fitted attributes (:func:`neurocoach.bci.readout.
+    transform`). A detector that is no Pipeline comes back as it is, with ``X``.
 
     Parameters
     ----------
@@ -74,7 +76,7 @@ def through_steps(detector, X: np.ndarray) -> tuple[object, np.ndarray]:
         return detector, X
     for _, step in detector.steps[:-1]:
         if step is not None and step != "passthrough":
-            X = step.transform(X)
+            X = readout.transform(step, X)
     return detector.steps[-1][1], X
 
 
@@ -85,12 +87,7 @@ def errp_probability(detector, X: np.ndarray) -> np.ndarray:
     ``decision_function`` (a score in (0, 1) that crosses 0.5 at the SVM's boundary).
     """
     final, Xt = through_steps(detector, X)
-    if hasattr(final, "predict_proba"):
-        try:
-            return final.predict_proba(Xt)[:, 1]
-        except AttributeError:  # SVC(probability=False) exposes the name but refuses
-            pass
-    return 1.0 / (1.0 + np.exp(-final.decision_function(Xt)))
+    return readout.error_probability(final, Xt)
 
 
 class FeedbackDecoder:
@@ -122,7 +119,7 @@ class FeedbackDecoder:
     def decode_windows(self, erd_x: np.ndarray, errp_x: np.ndarray) -> list[Feedback]:
         """Decode already-cut detector inputs, shapes (n, n_channels, n_times)."""
         final, erd_xt = through_steps(self.erd_detector, erd_x)
-        erd = final.predict(erd_xt).astype(bool)
+        erd = readout.predict(final, erd_xt).astype(bool)
         p_error = errp_probability(self.errp_detector, errp_x)
         # the detector's own decision, without running it twice: predict_proba's argmax
         # and the decision function's sign both fall on 0.5 (a tie is class 0 in both)

@@ -46,6 +46,7 @@ import numpy as np
 from sklearn.model_selection import StratifiedKFold, cross_val_predict
 
 from neurocoach._random import keyed_generator
+from neurocoach.bci import readout
 from neurocoach.bci.feedback import through_steps
 from neurocoach.bci.live.buffer import SampleBuffer, WindowRefused
 from neurocoach.bci.live.filters import StreamingFilter, butter_bandpass_sos, notch_sos
@@ -491,7 +492,7 @@ class Seed001Live:
         try:
             with fast_checks():
                 final, features = through_steps(self.decoder, epoch[None])
-                decoded = int(final.predict(features)[0])
+                decoded = int(readout.predict(final, features)[0])
         except Exception as err:  # noqa: BLE001 (the trial abstains; the loop goes on)
             self.engine.fault("decoder error", f"{type(err).__name__}: {err}",
                               "the trial abstains")

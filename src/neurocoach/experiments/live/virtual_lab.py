@@ -90,7 +90,9 @@ class VirtualLab:
     listen_suffix : str
         The session's output streams' suffix (a replay's ``-replay``).
     chunk : int, optional
-        Samples a push (default: one sample period of wall time, ``max(1, speed)``).
+        Samples a push (default: what a millisecond of wall time holds, at least one:
+        one sample a push at real time, as a low-latency amplifier; at ``speed`` 50,
+        10 samples at 200 Hz and 13 at 256 Hz, a push every millisecond).
     """
 
     def __init__(self, paradigm: str, *, size: str = "small", n_trials: int | None = None,
@@ -103,9 +105,6 @@ class VirtualLab:
                                        check_int("n_trials", n_trials, min_value=1))
         self.rng_seed = int(rng_seed)
         self.speed = check_float("speed", speed, min_value=0.01, max_value=10_000.0)
-        # samples a push: one a sample period of wall time, as a low-latency amplifier
-        self.chunk = check_int("chunk", chunk if chunk is not None else max(1, round(speed)),
-                               min_value=1, max_value=1024)
         self.prefix = prefix
         self.listen_suffix = listen_suffix
         self.stop_event = threading.Event()
@@ -128,6 +127,11 @@ class VirtualLab:
             self.channels = list(SEED001_CHANNELS)
             self.sfreq_hz = float(session.sfreq_hz)
             self._announced = False
+        # samples a push: a millisecond of wall time's worth (the lab's loop wakes about
+        # every millisecond), one at real time, as a low-latency amplifier
+        default_chunk = min(1024, max(1, round(self.speed * self.sfreq_hz / 1000.0)))
+        self.chunk = check_int("chunk", chunk if chunk is not None else default_chunk,
+                               min_value=1, max_value=1024)
 
     # --------------------------------------------------------------- streams
     def _open(self) -> None:

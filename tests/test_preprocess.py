@@ -12,6 +12,7 @@ import mne
 import numpy as np
 import pytest
 import scipy.signal
+import sklearn
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 
@@ -131,6 +132,16 @@ def test_estimator_contract_by_hand(est):
     assert out.ndim == 3 and out.shape[0] == X.shape[0]
     np.testing.assert_array_equal(c.fit_transform(X), out)
     assert c.set_params(**params) is c
+
+
+def test_the_finiteness_scan_follows_sklearns_assume_finite():
+    bad = X.copy()
+    bad[0, 0, 5] = np.nan
+    fitted = CommonAverageReference().fit(X)
+    with pytest.raises(InputError, match="finite"):
+        fitted.transform(bad)
+    with sklearn.config_context(assume_finite=True):  # the live loop's checked windows
+        assert np.isnan(fitted.transform(bad)[0]).any()
 
 
 def test_bad_input_raises_input_error():

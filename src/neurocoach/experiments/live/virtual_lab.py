@@ -319,6 +319,10 @@ class VirtualLab:
                 else:
                     self._tracker.push_sample(value, timestamp=self._stamp(index))
 
+    def _next_push_wall(self) -> float:
+        """``time.monotonic()`` at which the next chunk's last sample is due."""
+        return self._wall0 + (self._next + self.chunk - 1) / (self.speed * self.sfreq_hz)
+
     def run(self, max_wall_s: float | None = None) -> dict[str, Any]:
         """Play until the session says complete (or :attr:`stop_event`, or ``max_wall_s``).
 
@@ -350,7 +354,9 @@ class VirtualLab:
                     logger.warning("served %d trials, more than the session expects; "
                                    "stopping", self.served)
                     break
-                time.sleep(0.001)
+                # wake when the next push is due (a chunk goes out as its last sample's
+                # time comes, as an amplifier's), and at least every millisecond
+                time.sleep(min(0.001, max(0.0, self._next_push_wall() - time.monotonic())))
         finally:
             stream_s = self._next / self.sfreq_hz
             self._close()

@@ -17,8 +17,9 @@
    many online trials as the learner needs, at most ``--trials``.
 
 The loop's own part (``processing_ms``: from the moment the window's last sample was
-pulled to the push) is printed beside it: above real time the lab pushes its samples in
-larger chunks, and the wait for a chunk is the lab's, not the loop's. The figure of a
+pulled to the push) is printed beside it: above real time the lab pushes a millisecond of
+wall time's samples at once (10 at 200 Hz and x50), so a window's last sample can wait up
+to a millisecond for its push, the lab's wait, not the loop's. The figure of a
 real-time run: ``--speed 1 --trials 170 --paradigms seed000`` (about 10 minutes).
 Latencies are measured on the local LSL clock; the machine's load moves them (run
 nothing else meanwhile). Nothing here is a test.

@@ -142,6 +142,8 @@ def test_the_finiteness_scan_follows_sklearns_assume_finite():
         fitted.transform(bad)
     with sklearn.config_context(assume_finite=True):  # the live loop's checked windows
         assert np.isnan(fitted.transform(bad)[0]).any()
+        with pytest.raises(InputError, match="finite"):  # fit always looks
+            CommonAverageReference().fit(bad)
 
 
 def test_bad_input_raises_input_error():

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pytest
+import sklearn
 from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.linear_model import LogisticRegression
@@ -12,6 +15,23 @@ from sklearn.svm import SVC
 from sklearn.tree import DecisionTreeClassifier
 
 from neurocoach.bci import readout
+from neurocoach.eeg import (
+    artifacts,
+    channel_selection,
+    erp_features,
+    features,
+    filters,
+    montages,
+    preprocess,
+    sklearn_adapter,
+)
+
+
+@pytest.fixture(autouse=True)
+def checked_inputs():
+    """The live loop's declaration that its windows are checked (``fast_checks``)."""
+    with sklearn.config_context(assume_finite=True):
+        yield
 
 
 def _data(n_classes: int, n_features: int = 12, n: int = 200, seed: int = 0):
@@ -92,3 +112,42 @@ def test_what_it_does_not_know_goes_through_sklearn():
         clf.decision_function = lambda Z, f=original: calls.append(1) or f(Z)
         readout.decision_scores(clf, X_new[:, :X.shape[1]])
         assert calls == [1]  # scikit-learn's own call
+
+
+def test_a_subclass_goes_through_sklearn():
+    class Mine(SVC):
+        pass
+
+    X, y, X_new = _data(2)
+    clf = Mine(gamma=0.05).fit(X, y)
+    calls = []
+    original = clf.decision_function
+    clf.decision_function = lambda Z: calls.append(1) or original(Z)
+    readout.decision_scores(clf, X_new)
+    readout.error_probability(clf, X_new)
+    assert calls == [1, 1]
+
+
+@pytest.mark.parametrize("make", [lambda: SVC(gamma=0.05), LinearDiscriminantAnalysis,
+                                  StandardScaler])
+def test_unchecked_or_misshapen_input_meets_sklearns_errors(make):
+    X, y, X_new = _data(2)
+    est = make().fit(X, y)
+    call = readout.transform if isinstance(est, StandardScaler) else readout.predict
+    bad = X_new.copy()
+    bad[0, 0] = np.inf  # (a scaler lets NaN through, as missing values)
+    with sklearn.config_context(assume_finite=False), pytest.raises(ValueError,
+                                                                   match="infinity"):
+        call(est, bad)
+    with pytest.raises(ValueError, match="features"):
+        call(est, X_new[:, :5])
+
+
+def test_no_transformer_of_ours_is_wrapped_by_set_output():
+    modules = (artifacts, channel_selection, erp_features, features, filters, montages,
+               preprocess, sklearn_adapter)
+    classes = {c for m in modules for _, c in inspect.getmembers(m, inspect.isclass)
+               if c.__module__.startswith("neurocoach") and hasattr(c, "transform")}
+    assert len(classes) >= 15
+    for cls in classes:
+        assert not hasattr(cls.transform, "__wrapped__"), cls.__name__

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 import pytest
 
@@ -33,7 +35,7 @@ class _Outlet:
 def test_a_chunk_goes_out_when_its_last_sample_is_due(monkeypatch):
     lab = VirtualLab("seed000", speed=50.0)
     now = [100.0]
-    monkeypatch.setattr(virtual_lab.time, "monotonic", lambda: now[0])
+    monkeypatch.setattr(virtual_lab, "time", types.SimpleNamespace(monotonic=lambda: now[0]))
     lab._wall0, lab._next, lab._events = 100.0, 0, []
     lab.clock = StreamClock(50.0, 0.0, 0.0)
     lab._future = np.zeros((len(lab.channels), 1000))
@@ -43,9 +45,13 @@ def test_a_chunk_goes_out_when_its_last_sample_is_due(monkeypatch):
         due = lab._next_push_wall()
         assert due == pytest.approx(100.0 + ((k + 1) * lab.chunk - 1) * period_s)
         now[0] = due - 0.1 * period_s
+        assert lab._sleep_s() == pytest.approx(0.1 * period_s)  # it wakes when it is due
         lab._push_due()
         assert len(outlet.pushes) == k  # not yet: its last sample's time has not come
+        now[0] = due - 1.0
+        assert lab._sleep_s() == 0.001  # far ahead: it still reads its inputs each ms
         now[0] = due + 0.01 * period_s
+        assert lab._sleep_s() == 0.0  # due: no sleep
         lab._push_due()
         assert len(outlet.pushes) == k + 1
         n, stamps = outlet.pushes[-1]

@@ -58,8 +58,9 @@ def through_steps(detector, X: np.ndarray) -> tuple[object, np.ndarray]:
     What ``Pipeline.predict`` and its kin do first (each step's ``transform`` in turn),
     called step by step: the same arrays, without the Pipeline's own per-call
     bookkeeping, about 0.5 ms of each live decision's ERD/ERS and ErrP calls here; a
-    ``StandardScaler`` step from its fitted attributes (:func:`neurocoach.bci.readout.
-    transform`). A detector that is no Pipeline comes back as it is, with ``X``.
+    ``StandardScaler`` step from its fitted attributes where the input is checked
+    (:func:`neurocoach.bci.readout.transform`). A detector that is no Pipeline comes back
+    as it is, with ``X``.
 
     Parameters
     ----------
@@ -122,7 +123,8 @@ class FeedbackDecoder:
         erd = readout.predict(final, erd_xt).astype(bool)
         p_error = errp_probability(self.errp_detector, errp_x)
         # the detector's own decision, without running it twice: predict_proba's argmax
-        # and the decision function's sign both fall on 0.5 (a tie is class 0 in both)
+        # and the decision function's sign both fall on 0.5 (an exact tie, p = 0.5, is
+        # no ErrP here, where an SVM's own predict would say ErrP)
         errp = p_error > 0.5
         out = []
         for found, p, err in zip(erd, p_error, errp):

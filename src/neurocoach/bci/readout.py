@@ -4,7 +4,7 @@ Every call of a scikit-learn estimator validates its input first (``check_array`
 feature-name check through narwhals, the estimator's tags). For the live loop's one
 window at a time that costs more than the arithmetic: on this project's 2-core machine,
 with the caches cold as they are when a trial's last sample arrives, about 0.4-0.5 ms for
-each of a ``StandardScaler``, an ``SVC`` and an ``LinearDiscriminantAnalysis`` on 8-112
+each of a ``StandardScaler``, an ``SVC`` and a ``LinearDiscriminantAnalysis`` on 8-112
 features, against about 0.05 ms for the formulas below. scikit-learn has no call that
 skips that validation (``assume_finite`` and ``skip_parameter_validation`` leave most of
 it), so for the estimators our detectors end with, this module evaluates the formulas of
@@ -17,19 +17,25 @@ their documentation from their public fitted attributes:
   positive score's (binary) or the largest score's; ``LinearDiscriminantAnalysis``'s
   binary probability is the logistic of that score;
 - ``SVC`` with a numeric ``gamma`` and a ``linear``, ``poly``, ``rbf`` or ``sigmoid``
-  kernel, two classes: ``dual_coef_ @ K(support_vectors_, x) + intercept_``.
+  kernel, two classes: ``dual_coef_ @ K(support_vectors_, x) + intercept_``, a score of
+  0 or more predicting ``classes_[1]`` as libsvm does.
 
-Anything else (another estimator, a multi-class SVC, ``gamma="scale"``) is called through
-scikit-learn as usual. The values are scikit-learn's own: the linear ones exactly (the
-same operations on the same arrays), the SVM's to the last few bits of its C code's
-different order of summation; ``tests/test_readout.py`` compares them with scikit-learn's
-calls on many inputs. Nothing here fits or validates: the inputs are windows the live loop
-has checked, of the width the detector was fitted on.
+Only where the caller has declared its input checked, as the live loop does
+(``sklearn.config_context(assume_finite=True)``, see
+:func:`neurocoach.experiments.live.common.fast_checks`), and only for a 2-D ``X`` of the
+width the estimator was fitted on. Anything else (another estimator or a subclass, a
+multi-class SVC, ``gamma="scale"``, an unchecked or misshapen input) is called through
+scikit-learn, with its validation and its errors. The values are scikit-learn's own: the
+linear ones exactly (the same operations on the same arrays), the SVM's to the last few
+bits of its C code's different order of summation (a label can differ within about
+1e-10 of the boundary); ``tests/test_readout.py`` compares them with scikit-learn's calls
+on many inputs.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import sklearn
 from scipy.special import expit
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.linear_model import LogisticRegression
@@ -41,19 +47,28 @@ __all__ = ["decision_scores", "error_probability", "predict", "transform"]
 _KERNELS = ("linear", "poly", "rbf", "sigmoid")
 
 
+def _checked(estimator, X) -> bool:
+    """The caller vouches for ``X`` (``assume_finite``) and it has the fitted width."""
+    return (sklearn.get_config()["assume_finite"] and isinstance(X, np.ndarray)
+            and X.ndim == 2 and X.shape[1] == getattr(estimator, "n_features_in_", -1))
+
+
 def transform(step, X: np.ndarray) -> np.ndarray:
     """``step.transform(X)``; for a ``StandardScaler``, from its fitted attributes.
 
     Parameters
     ----------
     step : fitted transformer
+        Any; a ``StandardScaler`` is evaluated here (where ``X`` is checked, see the
+        module's docstring), anything else through its own ``transform``.
     X : ndarray, shape (n_samples, n_features) (a scaler) or what ``step`` takes
 
     Returns
     -------
     ndarray
+        ``step.transform(X)``.
     """
-    if type(step) is StandardScaler:
+    if type(step) is StandardScaler and _checked(step, X):
         if step.with_mean:
             X = X - step.mean_
         if step.with_std:
@@ -62,9 +77,9 @@ def transform(step, X: np.ndarray) -> np.ndarray:
     return step.transform(X)
 
 
-def _svc_binary(final) -> bool:
+def _svc_binary(final, X) -> bool:
     return (type(final) is SVC and final.kernel in _KERNELS and len(final.classes_) == 2
-            and isinstance(final.gamma, (int, float)))
+            and isinstance(final.gamma, (int, float)) and _checked(final, X))
 
 
 def _kernel(final, X: np.ndarray) -> np.ndarray:
@@ -82,8 +97,9 @@ def _kernel(final, X: np.ndarray) -> np.ndarray:
     return np.tanh(final.gamma * dot + final.coef0)
 
 
-def _linear(final) -> bool:
-    return type(final) in (LinearDiscriminantAnalysis, LogisticRegression)
+def _linear(final, X) -> bool:
+    return type(final) in (LinearDiscriminantAnalysis, LogisticRegression) and _checked(
+        final, X)
 
 
 def decision_scores(final, X: np.ndarray) -> np.ndarray:
@@ -98,11 +114,11 @@ def decision_scores(final, X: np.ndarray) -> np.ndarray:
     -------
     ndarray, shape (n_samples,) (two classes) or (n_samples, n_classes)
     """
-    if _linear(final):
+    if _linear(final, X):
         coef = final.coef_
         scores = X @ (coef.T if coef.ndim == 2 else coef) + final.intercept_
         return scores.reshape(-1) if scores.ndim > 1 and scores.shape[1] == 1 else scores
-    if _svc_binary(final):
+    if _svc_binary(final, X):
         return (final.dual_coef_ @ _kernel(final, X) + final.intercept_).reshape(-1)
     return final.decision_function(X)
 
@@ -120,10 +136,12 @@ def predict(final, X: np.ndarray) -> np.ndarray:
     ndarray, shape (n_samples,)
         Labels from ``final.classes_``.
     """
-    if _linear(final) or _svc_binary(final):
+    if _linear(final, X):
         scores = decision_scores(final, X)
         index = (scores > 0).astype(int) if scores.ndim == 1 else scores.argmax(axis=1)
         return final.classes_.take(index)
+    if _svc_binary(final, X):  # libsvm gives a score of exactly 0 to classes_[1]
+        return final.classes_.take((decision_scores(final, X) >= 0).astype(int))
     return final.predict(X)
 
 
@@ -133,14 +151,24 @@ def error_probability(final, X: np.ndarray) -> np.ndarray:
     ``predict_proba(X)[:, 1]`` where the classifier has it, else the logistic of its
     decision function (a score in (0, 1) that crosses 0.5 at the boundary), as
     :func:`neurocoach.bci.feedback.errp_probability` defines it.
+
+    Parameters
+    ----------
+    final : fitted binary classifier
+    X : ndarray, shape (n_samples, n_features)
+
+    Returns
+    -------
+    ndarray, shape (n_samples,)
     """
-    if type(final) is LinearDiscriminantAnalysis and len(final.classes_) == 2:
+    if type(final) is LinearDiscriminantAnalysis and len(final.classes_) == 2 and _checked(
+            final, X):
         return expit(decision_scores(final, X))  # its binary predict_proba
     # (an SVC's probability is its own Platt fit, only with probability=True)
-    if not (_svc_binary(final) and final.probability is not True) and hasattr(
-            final, "predict_proba"):
+    platt = type(final) is SVC and final.probability is True
+    if hasattr(final, "predict_proba") and (platt or type(final) is not SVC):
         try:
             return final.predict_proba(X)[:, 1]
-        except AttributeError:  # SVC(probability=False) exposes the name but refuses
+        except AttributeError:  # a classifier that exposes the name but refuses
             pass
     return 1.0 / (1.0 + np.exp(-decision_scores(final, X)))

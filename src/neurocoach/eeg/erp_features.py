@@ -113,7 +113,7 @@ class Flatten(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return ``X.reshape(n, -1)``."""
         check_fitted(self, "shape_")
-        X = check_epochs(X)
+        X = check_epochs(X, transform=True)
         if X.shape[1:] != self.shape_:
             raise InputError(f"epochs of shape {X.shape[1:]}; fitted with {self.shape_}.")
         return X.reshape(X.shape[0], -1)

@@ -211,7 +211,7 @@ class WaveletEnergy(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None)
         """Return the features, shape ``(n_epochs, n_features_out_)``."""
         check_fitted(self)
         level, details = self._validate()
-        X = check_epochs(X)
+        X = check_epochs(X, transform=True)
         _check_same_channels(self, X)
         if X.shape[2] != self.n_times_in_:
             raise InputError(
@@ -364,7 +364,7 @@ class AARFeatures(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
         """Return the AAR features, shape (n_epochs, n_channels * order)."""
         check_fitted(self)
         order, uc = self._validate()
-        X = check_epochs(X)
+        X = check_epochs(X, transform=True)
         _check_same_channels(self, X)
         n, ch, T = X.shape
         a = aar_kalman(X.reshape(n * ch, T), order, uc)  # (n*ch, T, p)
@@ -406,7 +406,7 @@ class BinMeans(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return bin means, shape (n_epochs, n_channels * (n_times // bin_samples))."""
         check_fitted(self)
-        X = check_epochs(X)
+        X = check_epochs(X, transform=True)
         if X.shape[1:] != (self.n_channels_in_, self.n_times_in_):
             raise InputError(
                 f"X must have epochs of shape {(self.n_channels_in_, self.n_times_in_)} "
@@ -418,7 +418,7 @@ class BinMeans(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
             X.shape[0], -1)
 
 
-class AAR(AARFeatures):
+class AAR(AARFeatures, auto_wrap_output_keys=None):
     """7th-order adaptive AR parameters per channel: the final estimate at the epoch's end.
 
     The estimator is the Kalman filter of :func:`aar_kalman` (Schlögl 2000; random-walk

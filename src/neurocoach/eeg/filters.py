@@ -131,7 +131,7 @@ class _SOSFilter(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
         return apply_sos(np.array(self.sos_), X, causal=self.causal, initial_state="step")
 
 
-class Bandpass(_SOSFilter):
+class Bandpass(_SOSFilter, auto_wrap_output_keys=None):
     """Band-pass of every channel of every epoch.
 
     Parameters
@@ -172,7 +172,7 @@ class Bandpass(_SOSFilter):
                             order=self.order, ripple_db=self.ripple_db)
 
 
-class Notch(_SOSFilter):
+class Notch(_SOSFilter, auto_wrap_output_keys=None):
     """IIR notch at the mains frequency and its harmonics below Nyquist.
 
     Parameters

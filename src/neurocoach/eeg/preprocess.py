@@ -22,11 +22,11 @@ returns ``self``, ``NotFittedError`` before ``fit``) is tested by hand instead.
 The live loop calls these transformers on every window, so their ``transform`` checks
 cost little: none of them names its output features, so they opt out of scikit-learn's
 ``set_output`` wrapper (``auto_wrap_output_keys=None``, its documented opt-out; the
-wrapper could not wrap a 3-D array in a DataFrame anyway); :func:`check_fitted` skips
-scikit-learn's fitted check when the transformer's own fitted attribute is there; and
-:func:`check_epochs` leaves out the finiteness scan under scikit-learn's
-``assume_finite`` (as scikit-learn's own ``check_array`` does), which the live loop
-sets for windows its buffer has checked.
+wrapper could not wrap a 3-D array in a DataFrame anyway); :func:`check_fitted` replaces
+scikit-learn's fitted check with a look-up of the transformer's own fitted attribute; and
+in ``transform`` :func:`check_epochs` leaves out the finiteness scan under
+scikit-learn's ``assume_finite`` (as scikit-learn's own ``check_array`` does), which the
+live loop sets for windows its buffer has checked.
 """
 
 from __future__ import annotations
@@ -61,14 +61,24 @@ DEFAULT_RIPPLE_DB = 0.5
 """Pass-band ripple of the Chebyshev type I band-pass, dB (unstated in the paper)."""
 
 
-def check_epochs(X: object, name: str = "X") -> np.ndarray:
+def check_epochs(X: object, name: str = "X", *, transform: bool = False) -> np.ndarray:
     """Return ``X`` as a finite float array of shape (n_epochs, n_channels, n_times).
+
+    Parameters
+    ----------
+    X : array-like, shape (n_epochs, n_channels, n_times)
+    name : str
+        What the error messages call it.
+    transform : bool
+        True in a fitted transformer's ``transform``: there, under
+        ``sklearn.config_context(assume_finite=True)``, NaN and inf are not looked for
+        (the live loop's windows, which its buffer has checked). ``fit`` and every other
+        caller always look.
 
     Raises
     ------
     InputError
-        If ``X`` is not 3-D, is empty, or holds NaN/inf (not looked for under
-        ``sklearn.config_context(assume_finite=True)``).
+        If ``X`` is not 3-D, is empty, or holds NaN/inf.
     """
     try:
         arr = np.asarray(X, dtype=float)
@@ -81,7 +91,8 @@ def check_epochs(X: object, name: str = "X") -> np.ndarray:
         )
     if arr.shape[0] < 1 or arr.shape[1] < 1 or arr.shape[2] < 1:
         raise InputError(f"{name} must not be empty; got shape {arr.shape}.")
-    if not sklearn.get_config()["assume_finite"] and not np.isfinite(arr).all():
+    if not (transform and sklearn.get_config()["assume_finite"]) and not np.isfinite(
+            arr).all():
         raise InputError(f"{name} must be finite (no NaN or inf).")
     return arr
 
@@ -89,9 +100,20 @@ def check_epochs(X: object, name: str = "X") -> np.ndarray:
 def check_fitted(est: BaseEstimator, attribute: str = "n_channels_in_") -> None:
     """Raise scikit-learn's ``NotFittedError`` unless ``est`` holds ``attribute``.
 
-    The attribute is one that the transformer's own ``fit`` sets. This is what
-    :func:`sklearn.utils.validation.check_is_fitted` decides for these transformers,
-    without its estimator tags and attribute scan on every call.
+    It replaces :func:`sklearn.utils.validation.check_is_fitted` in these transformers'
+    ``transform``: the same decision for them (``attribute`` is one that their own
+    ``fit`` sets), without scikit-learn's estimator tags and attribute scan on every call.
+
+    Parameters
+    ----------
+    est : fitted transformer of this package
+    attribute : str
+        The fitted attribute its ``fit`` sets.
+
+    Raises
+    ------
+    sklearn.exceptions.NotFittedError
+        If ``est`` has no ``attribute``.
     """
     if attribute not in vars(est):
         raise NotFittedError(f"This {type(est).__name__} instance is not fitted yet. Call "
@@ -114,7 +136,7 @@ def fitted_epochs(est: BaseEstimator, X: object) -> np.ndarray:
     array of shape (n_epochs, n_channels, n_times).
     """
     check_fitted(est)
-    X = check_epochs(X)
+    X = check_epochs(X, transform=True)
     _check_same_channels(est, X)
     return X
 
@@ -407,7 +429,7 @@ class TimeWindow(TransformerMixin, BaseEstimator, auto_wrap_output_keys=None):
     def transform(self, X: np.ndarray) -> np.ndarray:
         """Return ``X[:, :, start:stop]``."""
         check_fitted(self)
-        X = check_epochs(X)
+        X = check_epochs(X, transform=True)
         if X.shape[2] != self.n_times_in_:
             raise InputError(
                 f"X has {X.shape[2]} samples per epoch but TimeWindow was fitted with "

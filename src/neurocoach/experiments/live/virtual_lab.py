@@ -323,6 +323,12 @@ class VirtualLab:
         """``time.monotonic()`` at which the next chunk's last sample is due."""
         return self._wall0 + (self._next + self.chunk - 1) / (self.speed * self.sfreq_hz)
 
+    def _sleep_s(self) -> float:
+        """How long the loop sleeps: until the next push is due (a chunk goes out as its
+        last sample's time comes, as an amplifier's), at most a millisecond (the lab's
+        inputs are read between pushes)."""
+        return min(0.001, max(0.0, self._next_push_wall() - time.monotonic()))
+
     def run(self, max_wall_s: float | None = None) -> dict[str, Any]:
         """Play until the session says complete (or :attr:`stop_event`, or ``max_wall_s``).
 
@@ -354,9 +360,7 @@ class VirtualLab:
                     logger.warning("served %d trials, more than the session expects; "
                                    "stopping", self.served)
                     break
-                # wake when the next push is due (a chunk goes out as its last sample's
-                # time comes, as an amplifier's), and at least every millisecond
-                time.sleep(min(0.001, max(0.0, self._next_push_wall() - time.monotonic())))
+                time.sleep(self._sleep_s())
         finally:
             stream_s = self._next / self.sfreq_hz
             self._close()

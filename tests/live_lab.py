@@ -125,7 +125,7 @@ class FaultyLab(VirtualLab):
             timing_description(info, self.clock)
         return StreamOutlet(info, chunk_size=self.chunk if role == "eeg" else 1)
 
-    def _push_due(self) -> None:
+    def _push_chunk(self) -> None:  # the faults come at their sample, chunk by chunk
         now = time.monotonic()
         for role in list(self._down):
             if now >= self._down[role]:
@@ -148,7 +148,7 @@ class FaultyLab(VirtualLab):
                 outlet._del()
                 setattr(self, "_eeg" if role == "eeg" else "_markers", _Dropped())
                 self._down[role] = time.monotonic() + _DOWN_S
-        super()._push_due()
+        super()._push_chunk()
 
 
 class _Dropped:

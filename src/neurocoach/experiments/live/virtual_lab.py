@@ -305,19 +305,23 @@ class VirtualLab:
     def _push_due(self) -> None:
         due = int(self.speed * (time.monotonic() - self._wall0) * self.sfreq_hz) + 1
         while self._next + self.chunk <= due:
-            n = self.chunk
-            self._ensure(n)
-            x, self._future = self._future[:, :n], self._future[:, n:]
-            stamps = self._stamp(self._next) + np.arange(n) / self.sfreq_hz
-            self._eeg.push_chunk(np.ascontiguousarray(x.T, dtype=np.float32),
-                                 timestamp=stamps)
-            self._next += n
-            while self._events and self._events[0][0] < self._next:
-                index, kind, value = self._events.pop(0)
-                if kind == "marker":
-                    self._markers.push_sample([value], timestamp=self._stamp(index))
-                else:
-                    self._tracker.push_sample(value, timestamp=self._stamp(index))
+            self._push_chunk()
+
+    def _push_chunk(self) -> None:
+        """Push the next chunk of EEG, and the markers and tracker samples it reaches."""
+        n = self.chunk
+        self._ensure(n)
+        x, self._future = self._future[:, :n], self._future[:, n:]
+        stamps = self._stamp(self._next) + np.arange(n) / self.sfreq_hz
+        self._eeg.push_chunk(np.ascontiguousarray(x.T, dtype=np.float32),
+                             timestamp=stamps)
+        self._next += n
+        while self._events and self._events[0][0] < self._next:
+            index, kind, value = self._events.pop(0)
+            if kind == "marker":
+                self._markers.push_sample([value], timestamp=self._stamp(index))
+            else:
+                self._tracker.push_sample(value, timestamp=self._stamp(index))
 
     def _next_push_wall(self) -> float:
         """``time.monotonic()`` at which the next chunk's last sample is due."""

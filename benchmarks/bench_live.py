@@ -17,9 +17,10 @@
    many online trials as the learner needs, at most ``--trials``.
 
 The loop's own part (``processing_ms``: from the moment the window's last sample was
-pulled to the push) is printed beside it: above real time the lab pushes a millisecond of
-wall time's samples at once (10 at 200 Hz and x50), so a window's last sample can wait up
-to a millisecond for its push, the lab's wait, not the loop's. The figure of a
+pulled to the push) is printed beside it: the lab here pushes a millisecond of wall
+time's samples at once (``--chunk``: 10 at 200 Hz and x50, one at real time), so a
+window's last sample can wait up to a millisecond for its push, the lab's wait, not the
+loop's. The figure of a
 real-time run: ``--speed 1 --trials 170 --paradigms seed000`` (about 10 minutes).
 Latencies are measured on the local LSL clock; the machine's load moves them (run
 nothing else meanwhile). Nothing here is a test.
@@ -128,10 +129,12 @@ def one_session(paradigm: str, trials: int, speed: float, seed: int) -> tuple[di
     from neurocoach.bci.live.config import LabConfig
     from neurocoach.experiments.live.session import LiveSession
 
+    sfreq_hz = 200.0 if paradigm == "seed000" else 256.0
+    chunk = min(1024, max(1, round(speed * sfreq_hz / 1000.0)))  # a millisecond a push
     lab = subprocess.Popen([sys.executable, "-m", "neurocoach", "live", "virtual-lab",
                             "--paradigm", paradigm, "--trials", str(trials), "--speed",
-                            str(speed), "--seed", str(seed)], stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
+                            str(speed), "--seed", str(seed), "--chunk", str(chunk)],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         with tempfile.TemporaryDirectory() as tmp:
             run_dir = Path(tmp) / "run"

@@ -88,6 +88,8 @@ CASES = [
     ("live-replay-no-run", ["live", "replay", "empty", "--out", "new"], ["empty"]),
     ("live-speed-zero", ["live", "virtual-lab", "--paradigm", "seed001", "--speed", "0"],
      ["--speed"]),
+    ("live-chunk-zero", ["live", "virtual-lab", "--paradigm", "seed001", "--chunk", "0"],
+     ["--chunk"]),
     *[(f"decode-{name}", ["decode", "benchmark", "--paradigm", "seed001", "--data", name,
                           "--out", "new"], words)
       for name, words in [("ds-list", ["damaged", "JSON object"]),

@@ -14,10 +14,10 @@ from neurocoach.experiments.live.virtual_lab import VirtualLab
 
 
 @pytest.mark.parametrize("paradigm, speed, chunk", [
-    ("seed000", 1.0, 1), ("seed000", 50.0, 10), ("seed001", 1.0, 1), ("seed001", 50.0, 13),
-    ("seed000", 10_000.0, 1024),
+    ("seed000", 1.0, 1), ("seed000", 50.0, 50), ("seed001", 1.0, 1), ("seed001", 4.0, 4),
+    ("seed000", 0.5, 1), ("seed000", 10_000.0, 1024),
 ])
-def test_a_push_holds_a_millisecond_of_wall_time(paradigm, speed, chunk):
+def test_a_push_holds_a_real_time_sample_period_of_wall_time(paradigm, speed, chunk):
     assert VirtualLab(paradigm, speed=speed).chunk == chunk
     assert VirtualLab(paradigm, speed=speed, chunk=3).chunk == 3
     with pytest.raises(InputError, match="chunk"):
@@ -33,7 +33,7 @@ class _Outlet:
 
 
 def test_a_chunk_goes_out_when_its_last_sample_is_due(monkeypatch):
-    lab = VirtualLab("seed000", speed=50.0)
+    lab = VirtualLab("seed000", speed=50.0, chunk=10)  # the benchmark's millisecond
     now = [100.0]
     monkeypatch.setattr(virtual_lab, "time", types.SimpleNamespace(monotonic=lambda: now[0]))
     lab._wall0, lab._next, lab._events = 100.0, 0, []

@@ -64,6 +64,9 @@ def virtual_lab(
     trials: Optional[str] = typer.Option(None, help="Online trials it expects."),
     seed: str = typer.Option("0", help="Random seed of the simulated people."),
     speed: str = typer.Option("1", help="Times real time (1: a live session)."),
+    chunk: Optional[str] = typer.Option(None, help="EEG samples a push, 1-1024 (default: "
+                                        "one real-time sample period of wall time, "
+                                        "max(1, speed))."),
 ) -> None:
     """Publish simulated people as a lab's LSL streams until the session is complete."""
     from neurocoach.experiments.live.virtual_lab import VirtualLab
@@ -74,7 +77,9 @@ def virtual_lab(
                                               max_value=1_000_000)
     lab = VirtualLab(paradigm, size=size, n_trials=n,
                      rng_seed=parse_int("--seed", seed, min_value=0, max_value=MAX_SEED),
-                     speed=_speed(speed))
+                     speed=_speed(speed),
+                     chunk=None if chunk is None else parse_int("--chunk", chunk, min_value=1,
+                                                                max_value=1024))
     console.print(f"virtual lab: {paradigm}, {lab.sfreq_hz:g} Hz, {len(lab.channels)} "
                   f"channels, x{lab.speed:g} real time; streams neurocoach-lab-eeg, "
                   "-markers" + (", -tracker" if paradigm == "seed000" else "") +

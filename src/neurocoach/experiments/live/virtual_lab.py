@@ -90,9 +90,10 @@ class VirtualLab:
     listen_suffix : str
         The session's output streams' suffix (a replay's ``-replay``).
     chunk : int, optional
-        Samples a push (default: what a millisecond of wall time holds, at least one:
-        one sample a push at real time, as a low-latency amplifier; at ``speed`` 50,
-        10 samples at 200 Hz and 13 at 256 Hz, a push every millisecond).
+        Samples a push (default: one real-time sample period of wall time,
+        ``max(1, speed)``, at most 1024: one sample a push at real time, as a low-latency
+        amplifier, and as many pushes a second at any speed). The latency benchmark
+        asks for a millisecond of wall time's samples (10 at 200 Hz and x50).
     """
 
     def __init__(self, paradigm: str, *, size: str = "small", n_trials: int | None = None,
@@ -127,9 +128,8 @@ class VirtualLab:
             self.channels = list(SEED001_CHANNELS)
             self.sfreq_hz = float(session.sfreq_hz)
             self._announced = False
-        # samples a push: a millisecond of wall time's worth (the lab's loop wakes about
-        # every millisecond), one at real time, as a low-latency amplifier
-        default_chunk = min(1024, max(1, round(self.speed * self.sfreq_hz / 1000.0)))
+        # samples a push: one a sample period of wall time, as a low-latency amplifier
+        default_chunk = min(1024, max(1, round(self.speed)))
         self.chunk = check_int("chunk", chunk if chunk is not None else default_chunk,
                                min_value=1, max_value=1024)
 

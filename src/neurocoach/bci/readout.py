@@ -102,6 +102,16 @@ def _linear(final, X) -> bool:
         final, X)
 
 
+def _linear_scores(final, X: np.ndarray) -> np.ndarray:
+    coef = final.coef_
+    scores = X @ (coef.T if coef.ndim == 2 else coef) + final.intercept_
+    return scores.reshape(-1) if scores.ndim > 1 and scores.shape[1] == 1 else scores
+
+
+def _svc_scores(final, X: np.ndarray) -> np.ndarray:
+    return (final.dual_coef_ @ _kernel(final, X) + final.intercept_).reshape(-1)
+
+
 def decision_scores(final, X: np.ndarray) -> np.ndarray:
     """``final.decision_function(X)``, from the fitted attributes where this module can.
 
@@ -115,11 +125,9 @@ def decision_scores(final, X: np.ndarray) -> np.ndarray:
     ndarray, shape (n_samples,) (two classes) or (n_samples, n_classes)
     """
     if _linear(final, X):
-        coef = final.coef_
-        scores = X @ (coef.T if coef.ndim == 2 else coef) + final.intercept_
-        return scores.reshape(-1) if scores.ndim > 1 and scores.shape[1] == 1 else scores
+        return _linear_scores(final, X)
     if _svc_binary(final, X):
-        return (final.dual_coef_ @ _kernel(final, X) + final.intercept_).reshape(-1)
+        return _svc_scores(final, X)
     return final.decision_function(X)
 
 
@@ -137,11 +145,11 @@ def predict(final, X: np.ndarray) -> np.ndarray:
         Labels from ``final.classes_``.
     """
     if _linear(final, X):
-        scores = decision_scores(final, X)
+        scores = _linear_scores(final, X)
         index = (scores > 0).astype(int) if scores.ndim == 1 else scores.argmax(axis=1)
         return final.classes_.take(index)
     if _svc_binary(final, X):  # libsvm gives a score of exactly 0 to classes_[1]
-        return final.classes_.take((decision_scores(final, X) >= 0).astype(int))
+        return final.classes_.take((_svc_scores(final, X) >= 0).astype(int))
     return final.predict(X)
 
 
@@ -163,7 +171,7 @@ def error_probability(final, X: np.ndarray) -> np.ndarray:
     """
     if type(final) is LinearDiscriminantAnalysis and len(final.classes_) == 2 and _checked(
             final, X):
-        return expit(decision_scores(final, X))  # its binary predict_proba
+        return expit(_linear_scores(final, X))  # its binary predict_proba
     # (an SVC's probability is its own Platt fit, only with probability=True)
     platt = type(final) is SVC and final.probability is True
     if hasattr(final, "predict_proba") and (platt or type(final) is not SVC):

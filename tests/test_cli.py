@@ -2,6 +2,7 @@
 
 import hashlib
 import os
+import re
 import subprocess
 import sys
 
@@ -160,14 +161,19 @@ def test_a_bad_value_is_told_before_the_heavy_imports(args):
 
 HELP_CHILD = """
 import contextlib, io, json, sys
-from neurocoach.cli import main
-out = {}
+import typer
+from neurocoach.cli import app, main
+out, raw = {}, {}
 for command in json.loads(sys.argv[1]):
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):
         main([*command, "--help"])
     out[" ".join(command)] = buffer.getvalue()
-print(json.dumps(out))
+    click_command = typer.main.get_command(app)
+    for name in command:
+        click_command = click_command.commands[name]
+    raw[" ".join(command)] = [getattr(p, "help", None) or "" for p in click_command.params]
+print(json.dumps([out, raw]))
 """
 COMMANDS = [["demo"], ["live", "virtual-lab"], ["live", "run"], ["live", "replay"],
             ["live", "brainflow"], ["data", "simulate"], ["decode", "benchmark"],
@@ -182,10 +188,17 @@ def test_every_help_text_reads_whole_at_80_columns():
     done = subprocess.run([sys.executable, "-c", HELP_CHILD, json.dumps(COMMANDS)],
                           capture_output=True, text=True, timeout=300,
                           env={**os.environ, "COLUMNS": "80", "TERM": "dumb"})
-    helps = json.loads(done.stdout.splitlines()[-1])
+    helps, raw_helps = json.loads(done.stdout.splitlines()[-1])
     assert set(helps) == {" ".join(c) for c in COMMANDS}
     for command, text in helps.items():
         assert "Usage" in text, command
         assert "…" not in text, (command, [line for line in text.splitlines() if "…" in line])
         assert max(len(line) for line in text.splitlines()) <= 80, command
     assert "shot, sac_her, tqc_her" in " ".join(helps["experiment seed002"].split())
+    # rich reads "[word]" as markup and drops it: the --engine help lost its "[ray]" extra
+    for command, texts in raw_helps.items():
+        shown = " ".join(helps[command].split())
+        for text in texts:
+            for bracketed in re.findall(r"\[[a-z][^\]]*\]", text.replace("\\[", "[")):
+                assert bracketed in shown, (command, bracketed)
+    assert "the [ray] extra" in " ".join(helps["experiment seed002"].split())

@@ -65,7 +65,7 @@ def check_out_or_resume(out: object, resume: object, what: str = "run") -> None:
 def engine_option() -> Any:
     """The ``--engine local|ray`` option of a command whose runs an engine can spread."""
     return typer.Option("local", "--engine", help="Where the runs go: local (this "
-                        "machine) or ray (Ray tasks on a cluster; the [ray] extra).")
+                        "machine) or ray (Ray tasks on a cluster; the \\[ray] extra).")
 
 
 def address_option() -> Any:

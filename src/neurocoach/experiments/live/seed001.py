@@ -324,6 +324,9 @@ class Seed001Live:
             if self.overdue is not None and now < self.overdue[1]:
                 return  # the lab may still be showing the move that timed out
             self.overdue = None
+            lead = round(-self.protocol.epoch_tmin_s / self.filtered.interval_s)
+            if self.filtered.n_received - lead < self.settle_until:
+                return  # the filters settle (at the start, after a gap) before a move
             self._command(now)
             return
         pending = self.pending

@@ -61,6 +61,11 @@ _STATUS_PERIOD_S = 0.2
 _CLOCK_CHECK_PERIOD_S = 5.0
 _IDLE_SLEEP_S = 0.0005
 _FLUSH_S = 1.5  # the recorder's flush before the lab is told the end
+# From a listener's connecting (wait_for_consumers returns) to its first sample, with
+# liblsl's clock synchronisation: 1.14 s on loopback here (open_stream 0.50 s, the first
+# time_correction 0.64 s). A cue sent sooner waits in its inlet and is acted on late
+# (57 s of stream time at x50, when a trial waits 4 s for its move).
+_LISTENER_READY_S = 1.5
 _BUFFER_S = 300.0  # seconds of EEG kept: a window waits at most this long
 
 
@@ -423,27 +428,25 @@ class LiveSession:
         import_before_the_loop()
         self._connect()
         try:
-            self._start_recording()
-            for inlet in self.inputs.values():  # what came before the recording: unseen
-                inlet.flush()
             stored = self.store.live_trials(self.run_id)
             if stored:
                 self.records = [TrialRecord.from_dict(r) for r, _ in stored]
                 self.paradigm.restore(stored)
                 logger.info("resuming at trial %d", len(self.records))
-            listener = self._robot_out if self.paradigm.needs_robot else self._cues
-            if self.wait_for_listener and not listener.wait_for_consumers(
-                    min(10.0, self.config.stream_timeout_s)):
-                self.fault("no listener", f"nothing listens to {listener.name}",
-                           "the session starts anyway; cues or moves may go unseen")
+            listening_since = self._wait_for_listener()
+            self._start_recording()
+            if listening_since is not None:
+                time.sleep(max(0.0, listening_since + _LISTENER_READY_S - time.monotonic()))
+            for inlet in self.inputs.values():  # what came before: unseen (a backlog's
+                inlet.flush()  # stamps would run a first command's timeout out at once)
             self._loop()
             if getattr(self, "recorder", None) is not None:
                 # the recorder writes in chunks: give it the last trial's samples before
                 # the lab stops on "complete"
-                time.sleep(_FLUSH_S)
+                self._linger(_FLUSH_S)
             self._to_screen("end", "complete", self._cues.push("complete"))
             self._decisions.push({"event": "complete"})
-            time.sleep(0.2)  # and the completion markers
+            self._linger(0.2)  # and the completion markers
         finally:
             wait_for_fit(self.paradigm.fitting_thread)  # a stop may come while it saves
             if self.robot is not None:
@@ -460,6 +463,27 @@ class LiveSession:
         self.store.set_status(self.run_id, "complete")
         self.store.close()
         return result
+
+    def _linger(self, seconds: float) -> None:
+        """Wait after the loop, still beating the robot's heartbeat: its last move ends
+        as commanded (or :meth:`SafeRobot.close` halts it), not on a lost heartbeat."""
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            if self.robot is not None and not self.stop_event.is_set():
+                self.robot.beat()
+            time.sleep(min(left, 0.05))
+
+    def _wait_for_listener(self) -> float | None:
+        """Wait for the screen or the robot's display to listen (before our own recorder
+        does: it would count as a listener); ``time.monotonic()`` when it did, or None."""
+        if not self.wait_for_listener:
+            return None
+        listener = self._robot_out if self.paradigm.needs_robot else self._cues
+        if listener.wait_for_consumers(min(10.0, self.config.stream_timeout_s)):
+            return time.monotonic()
+        self.fault("no listener", f"nothing listens to {listener.name}",
+                   "the session starts anyway; cues or moves may go unseen")
+        return None
 
     def _loop(self) -> None:
         switch = sys.getswitchinterval()

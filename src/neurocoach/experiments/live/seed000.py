@@ -33,6 +33,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+import warnings
 from collections import deque
 from typing import Any
 
@@ -72,6 +73,10 @@ _OUTCOME_WAIT_S = 2.0  # calibration waits this long after the window for the tr
 _THROW_WAIT_S = 0.25  # and a trial this long for a tracker sample that has not come
 _ERD, _ERRP = "erd_detector", "errp_detector"
 _KNOWN = ("fixation", "go", "release", "state", "outcome")
+# An online trial's decoder runs once, its answer unused, this long (real time) before the
+# window's last sample is due: a decoder idle since the last trial runs cold, 1.55-1.73 ms
+# here against 0.50 ms hot, and 0.87 ms a millisecond after such a warm-up
+_WARM_UP_LEAD_S = 0.002
 
 
 def state_schedule(rng_seed: int, n_calibration: int, n_online: int) -> list[int]:
@@ -125,6 +130,7 @@ class Seed000Live:
         self.last_state_cue: int | None = None
         self.tracker: list[tuple[float, np.ndarray]] = []
         self.outcomes: list[tuple[float, str]] = []
+        self._warmed_release: float | None = None  # the trial whose decoder was warmed
 
     # ------------------------------------------------------------------ facts
     @property
@@ -251,6 +257,7 @@ class Seed000Live:
         try:
             errp_x = buf.window(start, self.n_rest + self.n_mpe + self.n_errp)
             if errp_x is None:
+                self._warm_up(trial, start + self.n_rest + self.n_mpe + self.n_errp)
                 return
         except WindowRefused as err:
             self._exclude_head(str(err))
@@ -261,6 +268,32 @@ class Seed000Live:
             self._calibration_trial(trial, errp_x, throw, now)
         else:
             self._online_trial(trial, errp_x, throw, last_index)
+
+    def _warm_up(self, trial: dict[str, Any], stop: int) -> None:
+        """Run the decoder on the latest samples, its answer unused, once per online trial
+        when the window (samples before ``stop``) is due within :data:`_WARM_UP_LEAD_S`.
+
+        Nothing here decides: a failure or a warning is the real decision's to report.
+        """
+        if self.decoder is None or self._warmed_release == trial["release"]:
+            return
+        lead = int(np.ceil(_WARM_UP_LEAD_S * self.engine.clock.speed * self.engine.sfreq_hz))
+        if stop - self.engine.buffer.n_received > lead:
+            return
+        self._warmed_release = trial["release"]
+        r, m = self.n_rest, self.n_mpe
+        x, _ = self.engine.buffer.latest(r + m + self.n_errp)
+        if x.shape[1] < r + m + self.n_errp:
+            return
+        # catch_warnings is process-wide: for this millisecond a warning from another thread
+        # is dropped too (the session's threads report through logging, which it leaves alone)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            try:
+                with fast_checks():
+                    self.decoder.decode_windows(x[None, :, r:r + m], x[None])
+            except Exception:  # noqa: BLE001, S110 (a warm-up: the decision reports its own)
+                pass
 
     def _maybe_cue(self, now: float) -> None:
         if self.done():

@@ -14,17 +14,21 @@ import pytest
 from live_helpers import run_live
 from neurocoach.bci.feedback import FeedbackDecoder
 from neurocoach.experiments.live.replay import replay_session
+from neurocoach.experiments.live.seed000 import Seed000Live
 from neurocoach.experiments.live.seed001 import Seed001Live
 from neurocoach.store import run_store
 
 DECISION_KEYS = {"trial", "phase", "decision", "reward", "latency_ms", "excluded", "reason"}
 
 
-def _raise_on_call(n, real):
-    """``real`` that raises on its n-th call (a decoder bug in one trial)."""
+def _raise_on_call(n, real, skip=lambda: False):
+    """``real`` that raises on its n-th call but those ``skip()`` says to leave uncounted
+    (a decoder bug in one trial)."""
     calls = {"n": 0}
 
     def decode(*args, **kwargs):
+        if skip():
+            return real(*args, **kwargs)
         calls["n"] += 1
         if calls["n"] == n:
             raise RuntimeError("decoder bug")
@@ -43,8 +47,22 @@ class _FlakyDecoder:
 
 def _with_decoder_bug(monkeypatch, paradigm):
     if paradigm == "seed000":
+        # the bug is in the 4th decision's call: the warm-up's calls fall where the timing
+        # puts them (one per trial at most, or none), so they are not counted
+        warming = {"now": False}
+        warm_up = Seed000Live._warm_up
+
+        def flagged_warm_up(self, *args):
+            warming["now"] = True
+            try:
+                warm_up(self, *args)
+            finally:
+                warming["now"] = False
+
+        monkeypatch.setattr(Seed000Live, "_warm_up", flagged_warm_up)
         monkeypatch.setattr(FeedbackDecoder, "decode_windows",
-                            _raise_on_call(4, FeedbackDecoder.decode_windows))
+                            _raise_on_call(4, FeedbackDecoder.decode_windows,
+                                           skip=lambda: warming["now"]))
     else:
         start = Seed001Live._start_online
         monkeypatch.setattr(Seed001Live, "_start_online", lambda self, decoder, confusion:

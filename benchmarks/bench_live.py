@@ -29,7 +29,8 @@ nothing else meanwhile). Nothing here is a test.
    received against those the lab stamped over that span (the lab drops none, so any
    difference is lost), the gaps and NaN samples the buffer saw, the faults reported,
    and this process's resident memory sampled every 5 s, with its least-squares trend
-   per hour of stream time. Seed 000's 5,000 trials at x50 are about 14 h of stream.
+   per hour of stream time. Seed 000's 6,200 trials at x50 are about 8 h of stream
+   (7.83 h in 577 s here).
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
 """The README's live commands, as processes: a virtual lab, a session killed mid-run and
-resumed, then the replay of both recording parts to the same decisions."""
+resumed, then the replay of both recording parts to the same decisions (seed 001 killed
+in its calibration, seed 000 in its online trials)."""
 
 import json
 import signal
@@ -17,13 +18,15 @@ def _cli(*args):
     return [sys.executable, "-m", "neurocoach", *args]
 
 
-def _stored_trials(run_dir):
+def _stored_trials(run_dir, phase=None):
     db = run_dir / "run.sqlite"
     if not db.exists():
         return 0
+    where, args = ("", ()) if phase is None else (" WHERE phase = ?", (phase,))
     try:
         with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1.0) as con:
-            return con.execute("SELECT COUNT(*) FROM live_trials").fetchone()[0]
+            return con.execute("SELECT COUNT(*) FROM live_trials" + where,
+                               args).fetchone()[0]
     except sqlite3.OperationalError:  # the table is not there yet
         return 0
 
@@ -113,3 +116,55 @@ def test_the_replay_of_both_parts_decides_as_the_session_did(crashed_and_resumed
     killed_at = crashed_and_resumed[1]
     assert all(t < killed_at for t in verdict["not_replayed"])
     assert len(verdict["not_replayed"]) <= killed_at // 2, verdict
+
+
+def test_seed000_killed_in_its_online_trials_resumes_and_replays_the_same(tmp_path):
+    """A SIGKILL in seed 000's online trials: the resume decides the rest with the
+    automaton rebuilt from the store (every rewarded trial's update, before and after the
+    kill, is in it), and the replay, as a new session then a resume, decides the same."""
+    run_dir, lab_file = tmp_path / "run", tmp_path / "lab.yaml"
+    lab_file.write_text("paradigm: seed000\ncalibration_trials: 10\n")
+    lab = subprocess.Popen(_cli("live", "virtual-lab", "--paradigm", "seed000", "--trials", "6",
+                                "--speed", "40"), stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True)
+    session = None
+    try:
+        session = subprocess.Popen(_cli("live", "run", "--paradigm", "seed000", "--trials", "6",
+                                        "--config", str(lab_file), "--out", str(run_dir)),
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        _wait_for(lambda: _stored_trials(run_dir, "online") >= 3, 120, "3 online trials")
+        session.send_signal(signal.SIGKILL)
+        session.wait(timeout=10)
+        killed_at = _stored_trials(run_dir)
+        resumed = subprocess.run(_cli("live", "run", "--paradigm", "seed000", "--resume",
+                                      str(run_dir)), capture_output=True, text=True,
+                                 timeout=300)
+        lab.communicate(timeout=60)
+    finally:
+        for proc in (session, lab):
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    original = json.loads((run_dir / "live.json").read_text())
+    trials = [t["trial"] for t in original["trials"]]
+    assert trials == list(range(len(trials))) and len(trials) > killed_at
+    online = [t for t in original["trials"] if t["phase"] == "online"]
+    assert len(online) == 6 and sum(t["decision"] is not None for t in online[3:]) >= 2
+    rewarded = sum(t["reward"] is not None and not t["excluded"] for t in online)
+    assert sum(original["learner"]["n_updates"]) == rewarded, (original["learner"], online)
+    assert original["recording_parts"] == ["recording.xdf", "recording-2.xdf"]
+
+    out = tmp_path / "replay"
+    replayed = subprocess.run(_cli("live", "replay", str(run_dir), "--out", str(out),
+                                   "--speed", "20"), capture_output=True, text=True,
+                              timeout=300)
+    assert replayed.returncode == 0, replayed.stdout + replayed.stderr
+    replay = json.loads((out / "live.json").read_text())
+    assert [(t["trial"], t["decision"]) for t in replay["trials"]] == [
+        (t["trial"], t["decision"]) for t in original["trials"]]
+    assert replay["learner"] == original["learner"]
+    verdict = json.loads((out / "replay.json").read_text())
+    assert verdict["same_decisions"] and verdict["differing_trials"] == []
+    # the online trials after the kill are replayed, not copied from the store
+    assert not set(verdict["not_replayed"]) & {t["trial"] for t in online[3:]}, verdict

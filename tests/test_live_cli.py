@@ -40,28 +40,27 @@ def _wait_for(predicate, timeout_s, what):
     raise AssertionError(f"timed out waiting for {what}")
 
 
-@pytest.fixture(scope="module")
-def crashed_and_resumed(tmp_path_factory):
-    """seed001 at 20 times real time, calibrated on the fewest trials a lab file allows
-    (25, to keep the suite short): killed (SIGKILL) after 12 trials, then resumed."""
-    root = tmp_path_factory.mktemp("cli")
+def _kill_and_resume(root, paradigm, calibration, online, speed, killed_when, what):
+    """A virtual lab and a session of ``paradigm`` at ``speed``; the session is killed
+    (SIGKILL) once ``killed_when(run_dir)`` holds, then resumed to its end. Returns
+    ``(run_dir, trials stored at the kill, the resume's CompletedProcess, the lab's output)``."""
     run_dir = root / "run"
     lab_file = root / "lab.yaml"
-    lab_file.write_text("paradigm: seed001\ncalibration_trials: 25\n")
-    lab = subprocess.Popen(_cli("live", "virtual-lab", "--paradigm", "seed001", "--trials", "6",
-                                "--speed", "20"), stdout=subprocess.PIPE,
+    lab_file.write_text(f"paradigm: {paradigm}\ncalibration_trials: {calibration}\n")
+    lab = subprocess.Popen(_cli("live", "virtual-lab", "--paradigm", paradigm, "--trials",
+                                str(online), "--speed", str(speed)), stdout=subprocess.PIPE,
                            stderr=subprocess.STDOUT, text=True)
     session = None
     try:
-        session = subprocess.Popen(_cli("live", "run", "--paradigm", "seed001", "--trials", "6",
-                                        "--config", str(lab_file), "--out", str(run_dir)),
-                                   stdout=subprocess.PIPE,
-                                   stderr=subprocess.STDOUT, text=True)
-        _wait_for(lambda: _stored_trials(run_dir) >= 12, 120, "12 stored trials")
+        session = subprocess.Popen(_cli("live", "run", "--paradigm", paradigm, "--trials",
+                                        str(online), "--config", str(lab_file),
+                                        "--out", str(run_dir)),
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        _wait_for(lambda: killed_when(run_dir), 120, what)
         session.send_signal(signal.SIGKILL)
         session.wait(timeout=10)
         killed_at = _stored_trials(run_dir)
-        resumed = subprocess.run(_cli("live", "run", "--paradigm", "seed001", "--resume",
+        resumed = subprocess.run(_cli("live", "run", "--paradigm", paradigm, "--resume",
                                       str(run_dir)), capture_output=True, text=True,
                                  timeout=300)
         lab_out, _ = lab.communicate(timeout=60)
@@ -71,6 +70,14 @@ def crashed_and_resumed(tmp_path_factory):
                 proc.kill()
                 proc.wait()
     return run_dir, killed_at, resumed, lab_out
+
+
+@pytest.fixture(scope="module")
+def crashed_and_resumed(tmp_path_factory):
+    """seed001 at 20 times real time, calibrated on the fewest trials a lab file allows
+    (25, to keep the suite short): killed (SIGKILL) after 12 trials, then resumed."""
+    return _kill_and_resume(tmp_path_factory.mktemp("cli"), "seed001", 25, 6, 20,
+                            lambda run_dir: _stored_trials(run_dir) >= 12, "12 stored trials")
 
 
 def test_a_killed_session_resumes_to_its_end_losing_no_trial(crashed_and_resumed):
@@ -122,29 +129,9 @@ def test_seed000_killed_in_its_online_trials_resumes_and_replays_the_same(tmp_pa
     """A SIGKILL in seed 000's online trials: the resume decides the rest with the
     automaton rebuilt from the store (every rewarded trial's update, before and after the
     kill, is in it), and the replay, as a new session then a resume, decides the same."""
-    run_dir, lab_file = tmp_path / "run", tmp_path / "lab.yaml"
-    lab_file.write_text("paradigm: seed000\ncalibration_trials: 10\n")
-    lab = subprocess.Popen(_cli("live", "virtual-lab", "--paradigm", "seed000", "--trials", "6",
-                                "--speed", "40"), stdout=subprocess.PIPE,
-                           stderr=subprocess.STDOUT, text=True)
-    session = None
-    try:
-        session = subprocess.Popen(_cli("live", "run", "--paradigm", "seed000", "--trials", "6",
-                                        "--config", str(lab_file), "--out", str(run_dir)),
-                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        _wait_for(lambda: _stored_trials(run_dir, "online") >= 3, 120, "3 online trials")
-        session.send_signal(signal.SIGKILL)
-        session.wait(timeout=10)
-        killed_at = _stored_trials(run_dir)
-        resumed = subprocess.run(_cli("live", "run", "--paradigm", "seed000", "--resume",
-                                      str(run_dir)), capture_output=True, text=True,
-                                 timeout=300)
-        lab.communicate(timeout=60)
-    finally:
-        for proc in (session, lab):
-            if proc is not None and proc.poll() is None:
-                proc.kill()
-                proc.wait()
+    run_dir, killed_at, resumed, _ = _kill_and_resume(
+        tmp_path, "seed000", 10, 6, 40, lambda run_dir: _stored_trials(run_dir, "online") >= 3,
+        "3 online trials")
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     original = json.loads((run_dir / "live.json").read_text())
     trials = [t["trial"] for t in original["trials"]]

@@ -427,6 +427,8 @@ class LiveSession:
     def _run(self) -> dict[str, Any]:
         import_before_the_loop()
         self._connect()
+        for inlet in self.inputs.values():  # what came before the session: unseen
+            inlet.flush()
         try:
             stored = self.store.live_trials(self.run_id)
             if stored:
@@ -436,9 +438,12 @@ class LiveSession:
             listening_since = self._wait_for_listener()
             self._start_recording()
             if listening_since is not None:
+                # and what came while the listener synchronised (a backlog's stamps would
+                # run a first command's timeout out at once); a replay, which has no
+                # listener, keeps what its player sent while the session restored
                 time.sleep(max(0.0, listening_since + _LISTENER_READY_S - time.monotonic()))
-            for inlet in self.inputs.values():  # what came before: unseen (a backlog's
-                inlet.flush()  # stamps would run a first command's timeout out at once)
+                for inlet in self.inputs.values():
+                    inlet.flush()
             self._loop()
             if getattr(self, "recorder", None) is not None:
                 # the recorder writes in chunks: give it the last trial's samples before

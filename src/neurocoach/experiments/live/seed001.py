@@ -190,6 +190,8 @@ class Seed001Live:
         # a command that timed out may still be on its way through the lab: the next one
         # waits for its move (or for another timeout), or the lab stays a trial behind
         self.overdue: tuple[int, float] | None = None  # (trial, data stamp to give up)
+        self._held_since: float | None = None  # data stamp since which no move could start
+        self._held_told = False  # the operator was told of this hold
         self.onsets: list[tuple[float, int]] = []
         self.wanted: int | None = None  # the learner's request not yet decided
         self.n_online = 0
@@ -312,6 +314,20 @@ class Seed001Live:
         self.engine.fault("unexpected move", f"move/{basket} (trial {trial}) with no such "
                           "command pending", "ignored")
 
+    def _hold_for_settling(self, now: float) -> None:
+        """No move while the filters settle; when EEG keeps them from settling (a channel
+        NaN for good, gaps closer than the settling time), the operator is told, once for
+        each such stretch: the session waits for usable EEG, it decides nothing on it."""
+        if self._held_since is None:
+            self._held_since, self._held_told = now, False
+            return
+        held_s = now - self._held_since
+        if not self._held_told and held_s > _SETTLE_S + self.protocol.move_timeout_s:
+            self._held_told = True
+            self.engine.fault("eeg unusable", f"the filters have not settled for {held_s:.1f} s "
+                              "(NaN samples or gaps in the EEG)",
+                              "no move is commanded until they settle")
+
     # ------------------------------------------------------------------ loop
     def poll(self, now_local: float) -> None:
         now = self.engine.buffer.last_stamp  # timeouts run on the data's clock
@@ -326,7 +342,9 @@ class Seed001Live:
             self.overdue = None
             lead = round(-self.protocol.epoch_tmin_s / self.filtered.interval_s)
             if self.filtered.n_received - lead < self.settle_until:
-                return  # the filters settle (at the start, after a gap) before a move
+                self._hold_for_settling(now)  # the filters settle (at the start, after a
+                return  # gap or a bad sample) before a move
+            self._held_since = None
             self._command(now)
             return
         pending = self.pending

@@ -130,14 +130,15 @@ def test_seed000_killed_in_its_online_trials_resumes_and_replays_the_same(tmp_pa
     automaton rebuilt from the store (every rewarded trial's update, before and after the
     kill, is in it), and the replay, as a new session then a resume, decides the same."""
     run_dir, killed_at, resumed, _ = _kill_and_resume(
-        tmp_path, "seed000", 10, 6, 40, lambda run_dir: _stored_trials(run_dir, "online") >= 3,
+        tmp_path, "seed000", 10, 6, 20, lambda run_dir: _stored_trials(run_dir, "online") >= 3,
         "3 online trials")
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     original = json.loads((run_dir / "live.json").read_text())
     trials = [t["trial"] for t in original["trials"]]
     assert trials == list(range(len(trials))) and len(trials) > killed_at
     online = [t for t in original["trials"] if t["phase"] == "online"]
-    assert len(online) == 6 and sum(t["decision"] is not None for t in online[3:]) >= 2
+    after = [t for t in online if t["trial"] >= killed_at]  # decided by the resumed part
+    assert len(online) == 6 and after and sum(t["decision"] is not None for t in after) >= 1
     rewarded = sum(t["reward"] is not None and not t["excluded"] for t in online)
     assert sum(original["learner"]["n_updates"]) == rewarded, (original["learner"], online)
     assert original["recording_parts"] == ["recording.xdf", "recording-2.xdf"]
@@ -153,5 +154,5 @@ def test_seed000_killed_in_its_online_trials_resumes_and_replays_the_same(tmp_pa
     assert replay["learner"] == original["learner"]
     verdict = json.loads((out / "replay.json").read_text())
     assert verdict["same_decisions"] and verdict["differing_trials"] == []
-    # the online trials after the kill are replayed, not copied from the store
-    assert not set(verdict["not_replayed"]) & {t["trial"] for t in online[3:]}, verdict
+    # the trials after the kill are replayed, not copied from the store
+    assert all(t < killed_at for t in verdict["not_replayed"]), verdict

@@ -90,11 +90,26 @@ def test_nothing_is_warmed_in_calibration_or_before_a_whole_window_came():
     paradigm = _paradigm(50.0, None)
     _receive(paradigm, _window(paradigm))
     paradigm._warm_up({"release": 1.0}, _window(paradigm) + 1)  # no decoder: nothing to run
+    assert paradigm._warmed_release is None
     decoder = CountingDecoder()
     short = _paradigm(50.0, decoder)
     _receive(short, _window(short) - 1)
     short._warm_up({"release": 1.0}, _window(short))
     assert decoder.calls == []
+
+
+def test_the_loop_s_poll_warms_the_first_ready_trial_as_its_window_comes_due():
+    decoder = CountingDecoder()
+    paradigm = _paradigm(50.0, decoder)
+    release = paradigm.n_rest + paradigm.n_mpe + 50  # the release's sample
+    stop = release - paradigm.n_mpe - paradigm.n_rest + _window(paradigm)
+    paradigm.ready.append({"release": release / FS_HZ})
+    _receive(paradigm, stop - 21)
+    paradigm.poll(0.0)
+    assert decoder.calls == []
+    _receive(paradigm, 1)
+    paradigm.poll(0.0)
+    assert len(decoder.calls) == 1
 
 
 def test_a_failing_or_warning_decoder_reaches_neither_the_loop_nor_the_faults(recwarn):

@@ -282,8 +282,9 @@ class Seed000Live:
             return
         self._warmed_release = trial["release"]
         r, m = self.n_rest, self.n_mpe
-        x, _ = self.engine.buffer.latest(r + m + self.n_errp)
-        if x.shape[1] < r + m + self.n_errp:
+        n = r + m + self.n_errp
+        x, _ = self.engine.buffer.latest(n)
+        if x.shape[1] < n:
             return
         # catch_warnings is process-wide: for this millisecond a warning from another thread
         # is dropped too (the session's threads report through logging, which it leaves alone)

@@ -164,12 +164,13 @@ import contextlib, io, json, sys
 import typer
 from neurocoach.cli import app, main
 out, raw = {}, {}
+root = typer.main.get_command(app)
 for command in json.loads(sys.argv[1]):
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):
         main([*command, "--help"])
     out[" ".join(command)] = buffer.getvalue()
-    click_command = typer.main.get_command(app)
+    click_command = root
     for name in command:
         click_command = click_command.commands[name]
     raw[" ".join(command)] = [getattr(p, "help", None) or "" for p in click_command.params]

@@ -158,6 +158,17 @@ def test_n_envs_scales_the_batch_as_the_seed_s_mpi_workers_and_seed_scale_is_its
     assert len(scale.table_conditions) == 8 and scale.n_seeds == 3
     with pytest.raises(InputError, match="n_envs"):
         s2.Seed002Config.preset("small", n_envs=0)
+    # the cores an engine gives a run: one per subprocess environment, each algorithm's
+    # own number where --n-envs is not given (paper: None; it once reached Ray as None)
+    paper = s2.Seed002Config.preset("paper", algorithms=["ddpg_her"], stages=[3])
+    assert paper.n_envs is None and paper.subproc
+    assert s2.cpus_per_run(paper, s2.plan_runs(paper)) == 2
+    mixed = s2.Seed002Config.preset("paper", algorithms=["sac_her", "ddpg_her"], stages=[3])
+    assert s2.cpus_per_run(mixed, [RunSpec("sac_her", 3, "default:0.1", 0)]) == 1
+    assert s2.cpus_per_run(mixed, s2.plan_runs(mixed)) == 2
+    assert s2.cpus_per_run(scale, s2.plan_runs(scale)) == 24
+    small = s2.Seed002Config.preset("small", algorithms=["ddpg_her"], stages=[3])
+    assert s2.cpus_per_run(small, s2.plan_runs(small)) == 1  # environments in-process
     venv = make_vec_env(1, "default:0.1", 4, seed=0)
     settings = dict(cfg.algorithm_settings("ddpg_her", "paper", n_envs=4), net_arch=[16, 16])
     model = build_model("BaselinesDDPG", settings, venv, seed=0, total_timesteps=2000, her=True)

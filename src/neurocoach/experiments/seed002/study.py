@@ -96,7 +96,7 @@ from neurocoach.world.precision_ball.oracle import PhysicsOracle, measure_anchor
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["KIND", "PLAN_FILENAME", "RESULTS_FILENAME", "SIZES", "Seed002Config",
+__all__ = ["KIND", "PLAN_FILENAME", "RESULTS_FILENAME", "SIZES", "Seed002Config", "cpus_per_run",
            "add_paired_oracle", "convergence", "oracle_on_final_episodes", "plan_runs",
            "run", "summarize"]
 
@@ -274,6 +274,16 @@ def plan_runs(config: Seed002Config) -> list[RunSpec]:
     for s in specs:
         unique.setdefault(s.run_id, s)
     return list(unique.values())
+
+
+def cpus_per_run(config: Seed002Config, specs: list[RunSpec]) -> int:
+    """The cores a run of ``specs`` asks of an engine: one for each of its environments
+    where they run in subprocesses (each takes a core), else one; the largest over
+    ``specs``, whose algorithms may differ in their own number of environments."""
+    def cores(spec: RunSpec) -> int:
+        n_envs = int(cfg.algorithm_settings(spec.algo, config.size, config.n_envs)["n_envs"])
+        return n_envs if config.subproc and n_envs > 1 else 1
+    return max([cores(s) for s in specs] or [1])
 
 
 def convergence(curve, window: int = 5, tolerance: float = 0.05) -> dict[str, Any]:
@@ -579,7 +589,7 @@ def run(run_dir: Path, config: Seed002Config, rng_seed: int, *, resume: bool = F
                 results.append(train_spec(*job))
         else:
             on_run(f"{len(specs)} runs on {engine.name}")
-            cpus = config.n_envs if config.subproc else 1  # a subprocess env takes a core
+            cpus = cpus_per_run(config, specs)
             # closing: a failure here cancels the runs not yet read
             with closing(engine.imap(train_spec, jobs, num_cpus=cpus)) as done:
                 for result in done:

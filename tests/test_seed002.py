@@ -389,6 +389,29 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
         == row["test_success_mean"]
 
 
+def test_first_seed_trains_a_later_seed_as_a_longer_study_does(tmp_path):
+    # seeds 1 and 2 on a second machine: seed 1 alone is seed 1 of a two-seed study
+    both, later = tmp_path / "both", tmp_path / "later"
+    for out, extra in ((both, ["--n-seeds", "2"]), (later, ["--first-seed", "1"])):
+        result = runner.invoke(app, TINY + ["--seed", "3", *extra, "--out", str(out)])
+        assert result.exit_code == 0, result.output
+    run_id = "ddpg_her-s1-default_0.1-seed1"
+    assert sorted(p.name for p in (later / "runs").iterdir()) == [run_id]
+
+    def read(path):
+        data = json.loads(path.read_text())
+        return {k: v for k, v in data.items() if k not in ("wall_s", "code")}
+
+    assert read(later / "runs" / run_id / "result.json") == \
+        read(both / "runs" / run_id / "result.json")
+    (row,) = json.loads((later / "seed002.json").read_text())["results"]
+    assert [r["seed_index"] for r in row["per_seed"]] == [1] and row["seeds"] == 1
+    assert json.loads((later / "seed002_plan.json").read_text())["config"]["first_seed"] == 1
+    bad = runner.invoke(app, TINY + ["--first-seed", "-1", "--out", str(tmp_path / "bad")])
+    assert isinstance(bad.exception, InputError) and "--first-seed" in str(bad.exception)
+    assert not (tmp_path / "bad").exists()
+
+
 def test_a_run_killed_after_a_checkpoint_resumes_from_it(tmp_path):
     spec = RunSpec("ddpg", 1, "default:0.1", 0)
     settings = dict(cfg.algorithm_settings("ddpg", "small"), net_arch=[16, 16])

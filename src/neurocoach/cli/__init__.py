@@ -144,7 +144,7 @@ def _interrupted(args: list[str]) -> str:
 #: What ``--help`` shows for options parsed from text (so that a bad value is one line of
 #: ours, not typer's): their real kind.
 _REAL_TYPES = {"int": ("seed", "trials", "runs", "ui_port", "subjects", "steps", "sessions",
-                        "n_seeds", "deep_runs", "target", "n_envs"),
+                        "n_seeds", "first_seed", "deep_runs", "target", "n_envs"),
                "float": ("speed", "snr"),
                "list": ("algos", "stages", "learners", "eeg_accuracies", "conditions",
                         "channels")}

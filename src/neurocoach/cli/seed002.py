@@ -39,7 +39,8 @@ __all__ = ["seed002"]
 console = Console()
 #: Library parameter -> option (the errors of the study's config name the option).
 _OPTIONS = {"size": "--size", "algorithms": "--algos", "stages": "--stages",
-            "conditions": "--conditions", "n_seeds": "--n-seeds", "total_timesteps": "--steps",
+            "conditions": "--conditions", "n_seeds": "--n-seeds", "first_seed": "--first-seed",
+            "total_timesteps": "--steps",
             "eeg_accuracies": "--eeg-accuracies", "condition": "--conditions",
             "n_envs": "--n-envs"}
 
@@ -81,6 +82,9 @@ def seed002(
         None, help="Comma-separated ball:friction (e.g. bocce:0.1,boccia:0.4): train every "
                    "chosen algorithm and stage on these (default: the seed's plan)."),
     n_seeds: Optional[str] = typer.Option(None, help="Seeds per run (default 1 small, 3 paper)."),
+    first_seed: Optional[str] = typer.Option(
+        None, help="Number of each run's first seed (default 0): --first-seed 1 --n-seeds 2 "
+        "trains seeds 1 and 2 as a 3-seed study does, e.g. on a second machine."),
     steps: Optional[str] = typer.Option(None, help="Training steps per run (default 2000 "
                                         "small, 250000 paper)."),
     eeg: Optional[bool] = typer.Option(
@@ -119,6 +123,8 @@ def seed002(
                 conditions=_split("--conditions", conditions),
                 n_seeds=None if n_seeds is None else parse_int("--n-seeds", n_seeds,
                                                                min_value=1, max_value=100),
+                first_seed=None if first_seed is None else parse_int(
+                    "--first-seed", first_seed, min_value=0, max_value=99),
                 total_timesteps=None if steps is None else parse_int(
                     "--steps", steps, min_value=200, max_value=100_000_000),
                 eeg_accuracies=None if eeg_accuracies is None else [

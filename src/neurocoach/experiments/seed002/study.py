@@ -18,15 +18,17 @@ What is trained (:func:`plan_runs`)
   accuracies, with the raw decoded reward and with the unbiased surrogate; tested on
   the true outcome.
 
-Each run has ``n_seeds`` seeds. Every setting, and where it came from, is in
-:mod:`neurocoach.experiments.seed002.config`; sizes: ``paper`` (250k steps per run,
-3 seeds, the whole plan: a benchmark, hours to days on CPU) and ``small`` (2000
-steps, 1 seed, stages 1 and 3, Table I on ``boccia:0.4`` and ``bocce:0.4``, EEG at
-accuracies 1.0, 0.8 and 0.6, 5-episode evaluations every 1000 steps, 10 final test
-episodes, 5 anchor episodes; SAC/TQC nets of 2 x 64 at batch 256, PPO rollouts of
-256, 10 demonstrations instead of 1000 (``bc``: 4000) and 500 cloning steps instead
-of 60k: minutes on 2 cores). A subset is named with ``algorithms``, ``stages`` and
-``conditions``.
+Each run has ``n_seeds`` seeds, numbered from ``first_seed`` (0): a study of seeds 1 and
+2 alone trains them as a three-seed study does, their random streams being named by
+their number (:func:`~neurocoach.experiments.seed002.runs.run_seeds`). Every setting,
+and where it came from, is in :mod:`neurocoach.experiments.seed002.config`; sizes:
+``paper`` (250k steps per run, 3 seeds, the whole plan: a benchmark, hours to days on
+CPU) and ``small`` (2000 steps, 1 seed, stages 1 and 3, Table I on ``boccia:0.4`` and
+``bocce:0.4``, EEG at accuracies 1.0, 0.8 and 0.6, 5-episode evaluations every 1000
+steps, 10 final test episodes, 5 anchor episodes; SAC/TQC nets of 2 x 64 at batch 256,
+PPO rollouts of 256, 10 demonstrations instead of 1000 (``bc``: 4000) and 500 cloning
+steps instead of 60k: minutes on 2 cores). A subset is named with ``algorithms``,
+``stages`` and ``conditions``.
 
 Measured here (2 shared cores, ``nice``, one torch thread): ``small`` took 865 s with
 the machine's load at 5-9; one paper-size DDPG+HER run (250k steps, 50 evaluations of
@@ -125,6 +127,9 @@ class Seed002Config:
         on its conditions). Given: every algorithm x stage x condition.
     n_seeds, total_timesteps, eval_freq, n_eval_episodes, n_final_episodes,
     checkpoint_freq, anchor_episodes : int
+    first_seed : int
+        The first seed's number: the runs train seeds ``first_seed`` to
+        ``first_seed + n_seeds - 1``.
     table_conditions : list of str
     eeg : bool
         Train the EEG-reward runs.
@@ -150,6 +155,7 @@ class Seed002Config:
     stages: tuple[int, ...] = (1, 3)
     conditions: tuple[str, ...] | None = None
     n_seeds: int = 1
+    first_seed: int = 0
     total_timesteps: int = _SMALL["total_timesteps"]
     eval_freq: int = 1_000
     n_eval_episodes: int = 5
@@ -206,6 +212,7 @@ class Seed002Config:
         for c in list(self.conditions or ()) + list(self.table_conditions):
             parse_condition(c)
         check_int("n_seeds", self.n_seeds, min_value=1, max_value=100)
+        check_int("first_seed", self.first_seed, min_value=0, max_value=99)
         check_int("total_timesteps", self.total_timesteps, min_value=200,
                   max_value=100_000_000)
         check_int("eval_freq", self.eval_freq, min_value=1)
@@ -246,7 +253,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 def plan_runs(config: Seed002Config) -> list[RunSpec]:
     """The study's runs, in order (stages, Table I, EEG), without duplicates."""
     specs: list[RunSpec] = []
-    seeds = range(config.n_seeds)
+    seeds = range(config.first_seed, config.first_seed + config.n_seeds)
     if config.conditions is not None:
         for a in config.algorithms:
             for st in config.stages:

@@ -389,6 +389,35 @@ def test_command_writes_seed002_json_and_resume_skips_finished_runs(tmp_path):
         == row["test_success_mean"]
 
 
+class _Asked(Exception):
+    """Raised by :class:`_AskingEngine` once it has been asked for cores."""
+
+
+class _AskingEngine:
+    """An engine outside this process that records the cores it is asked for per job."""
+
+    in_process, name = False, "asking"
+
+    def __init__(self):
+        self.asked = []
+
+    def imap(self, function, jobs, *, num_cpus=1):
+        self.asked.append(num_cpus)
+        raise _Asked
+
+
+def test_a_paper_study_asks_an_engine_for_its_runs_subprocess_cores(tmp_path):
+    from neurocoach.store.run_dir import new_run_dir
+
+    engine = _AskingEngine()
+    config = s2.Seed002Config.preset("paper", algorithms=["ddpg_her"], stages=[3],
+                                     conditions=["default:0.1"], eeg=False, gif=False)
+    with pytest.raises(_Asked):  # before this was fixed, a TypeError: None CPUs
+        s2.run(new_run_dir(tmp_path / "study", s2.KIND, resumable=True), config, 0,
+               engine=engine)
+    assert engine.asked == [2]
+
+
 def test_first_seed_trains_a_later_seed_as_a_longer_study_does(tmp_path):
     # seeds 1 and 2 on a second machine: seed 1 alone is seed 1 of a two-seed study
     both, later = tmp_path / "both", tmp_path / "later"

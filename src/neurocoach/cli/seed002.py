@@ -84,7 +84,8 @@ def seed002(
     n_seeds: Optional[str] = typer.Option(None, help="Seeds per run (default 1 small, 3 paper)."),
     first_seed: Optional[str] = typer.Option(
         None, help="Number of each run's first seed (default 0): --first-seed 1 --n-seeds 2 "
-        "trains seeds 1 and 2 as a 3-seed study does, e.g. on a second machine."),
+        "trains seeds 1 and 2 as a 3-seed study with the same --seed and options does, "
+        "e.g. on a second machine."),
     steps: Optional[str] = typer.Option(None, help="Training steps per run (default 2000 "
                                         "small, 250000 paper)."),
     eeg: Optional[bool] = typer.Option(

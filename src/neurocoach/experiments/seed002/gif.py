@@ -28,7 +28,7 @@ logger = logging.getLogger(__name__)
 
 
 def _gif_run(results) -> dict[str, Any] | None:
-    """The run to film: a DDPG+HER (else any) run of the highest stage, seed 0 first."""
+    """The run to film: a DDPG+HER (else any) run of the highest stage, lowest seed first."""
     env_reward = [r for r in results if r["spec"]["eeg_model"] is None]
     plain = [r for r in env_reward if r["spec"]["condition"] == "default:0.1"] or \
         env_reward or list(results)

@@ -41,7 +41,7 @@ from neurocoach.world.precision_ball.env import PrecisionBallEnv
 logger = logging.getLogger(__name__)
 
 __all__ = ["BaselinesDDPG", "TARGET_UPDATES", "baselines_exploration", "her_kwargs",
-           "make_vec_env"]
+           "in_subprocesses", "make_vec_env"]
 
 #: When :class:`BaselinesDDPG` updates its target networks.
 TARGET_UPDATES = ("cycle", "step")
@@ -202,6 +202,12 @@ def _make_env_fn(kwargs: dict[str, Any], eeg: dict[str, Any] | None,
     return make
 
 
+def in_subprocesses(n_envs: int, subproc: bool) -> bool:
+    """Whether :func:`make_vec_env` puts ``n_envs`` environments in subprocesses (one
+    environment stays in this process)."""
+    return bool(subproc) and int(n_envs) > 1
+
+
 def make_vec_env(stage: int, condition: str, n_envs: int, seed: int,
                  eeg: dict[str, Any] | None = None,
                  eeg_seed: np.random.SeedSequence | None = None, subproc: bool = False,
@@ -231,7 +237,7 @@ def make_vec_env(stage: int, condition: str, n_envs: int, seed: int,
     kwargs = {**env_kwargs(stage, condition), **(env_options or {})}
     seeds = (eeg_seed.spawn(n_envs) if eeg_seed is not None else [None] * n_envs)
     fns = [_make_env_fn(kwargs, eeg, s) for s in seeds]
-    venv = SubprocVecEnv(fns) if subproc and n_envs > 1 else DummyVecEnv(fns)
+    venv = SubprocVecEnv(fns) if in_subprocesses(n_envs, subproc) else DummyVecEnv(fns)
     venv.seed(int(seed))
     return venv
 

@@ -86,6 +86,7 @@ import numpy as np
 from neurocoach._validate import InputError, check_int, check_option, stored_config
 from neurocoach.engine import Engine, LocalEngine
 from neurocoach.experiments.seed002 import config as cfg
+from neurocoach.experiments.seed002.agents import in_subprocesses
 from neurocoach.experiments.seed002.config import env_kwargs, parse_condition
 from neurocoach.experiments.seed002.gif import write_gif
 from neurocoach.experiments.seed002.reported import SEED002_REPORTED
@@ -98,9 +99,9 @@ from neurocoach.world.precision_ball.oracle import PhysicsOracle, measure_anchor
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["KIND", "PLAN_FILENAME", "RESULTS_FILENAME", "SIZES", "Seed002Config", "cpus_per_run",
-           "add_paired_oracle", "convergence", "oracle_on_final_episodes", "plan_runs",
-           "run", "summarize"]
+__all__ = ["KIND", "PLAN_FILENAME", "RESULTS_FILENAME", "SIZES", "Seed002Config",
+           "add_paired_oracle", "convergence", "cpus_per_run", "oracle_on_final_episodes",
+           "plan_runs", "run", "summarize"]
 
 KIND = "seed002"
 RESULTS_FILENAME = "seed002.json"
@@ -289,7 +290,7 @@ def cpus_per_run(config: Seed002Config, specs: list[RunSpec]) -> int:
     ``specs``, whose algorithms may differ in their own number of environments."""
     def cores(spec: RunSpec) -> int:
         n_envs = int(cfg.algorithm_settings(spec.algo, config.size, config.n_envs)["n_envs"])
-        return n_envs if config.subproc and n_envs > 1 else 1
+        return n_envs if in_subprocesses(n_envs, config.subproc) else 1
     return max([cores(s) for s in specs] or [1])
 
 

@@ -9,6 +9,8 @@ once. Each fault must exclude the trials it touches, with its reason, and the se
 must go on to its end; the replay of its recording must decide every trial alike.
 """
 
+import time
+
 import pytest
 
 from live_helpers import run_live
@@ -16,6 +18,7 @@ from neurocoach.bci.feedback import FeedbackDecoder
 from neurocoach.experiments.live.replay import replay_session
 from neurocoach.experiments.live.seed000 import Seed000Live
 from neurocoach.experiments.live.seed001 import Seed001Live
+from neurocoach.experiments.live.session import LiveSession
 from neurocoach.store import run_store
 
 DECISION_KEYS = {"trial", "phase", "decision", "reward", "latency_ms", "excluded", "reason"}
@@ -69,6 +72,41 @@ def _with_decoder_bug(monkeypatch, paradigm):
                             start(self, _FlakyDecoder(decoder, 4), confusion))
 
 
+#: The replay's machine is slow: its seed-001 fit takes this much longer (wall time). A
+#: replay that gave its session a fixed 11 s after the recording was played stopped at
+#: trial 165 of 177 with 8 s here; a CI run on a loaded machine failed so.
+SLOW_FIT_S = 10.0
+
+
+def _with_slow_fit(monkeypatch, delay_s):
+    from neurocoach.experiments.live import seed001
+
+    real = seed001.fit_in_thread
+
+    def slow(work, done):
+        def late():
+            time.sleep(delay_s)
+            return work()
+        return real(late, done)
+
+    monkeypatch.setattr(seed001, "fit_in_thread", slow)
+
+
+#: ... and its seed-000 session connects this much later than its player's streams
+#: appear (wall time; the player leads its first sample by 5 s).
+SLOW_START_S = 8.0
+
+
+def _with_slow_start(monkeypatch, delay_s):
+    connect = LiveSession._connect
+
+    def slow(self):
+        time.sleep(delay_s)
+        connect(self)
+
+    monkeypatch.setattr(LiveSession, "_connect", slow)
+
+
 DATA_FAULTS = {
     # served trial -> fault; calibration is served 0-21 (seed 000) or 0-29 (seed 001)
     "seed000": {2: "nan", 4: "gap", 6: "unknown", 8: "no_release", 10: "no_throw",
@@ -96,6 +134,10 @@ def faulty(request, tmp_path_factory):
                        faults=DATA_FAULTS[paradigm], impostor=True, online=12)
     with pytest.MonkeyPatch.context() as mp:
         _with_decoder_bug(mp, paradigm)
+        if paradigm == "seed001":
+            _with_slow_fit(mp, SLOW_FIT_S)
+        else:
+            _with_slow_start(mp, SLOW_START_S)
         out = run.run_dir.parent / "replay"
         out.mkdir()
         replay = replay_session(run.run_dir, out, speed=20.0)
@@ -193,7 +235,8 @@ def test_the_run_store_holds_every_trial_and_the_recording_loads(faulty):
 
 def test_the_replay_decides_every_trial_as_the_session_did(faulty):
     _, run, replay = faulty
+    verdict = {k: replay[k] for k in ("n_trials", "n_original", "differing_trials")}
+    assert replay["same_decisions"] is True and not replay.get("stopped"), verdict
     mine = [(t["trial"], t["decision"]) for t in replay["trials"]]
     theirs = [(t["trial"], t["decision"]) for t in run.result["trials"]]
     assert mine == theirs
-    assert replay["same_decisions"] is True

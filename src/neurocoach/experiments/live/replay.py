@@ -19,6 +19,7 @@ import dataclasses
 import logging
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +49,15 @@ REPLAY_SUFFIX = "-replay"
 REPLAY_FILENAME = "replay.json"
 _TAIL_S = 2.0  # stream time played after the last recorded sample (rest, no trial)
 _LEAD_S = 5.0  # the replay's first sample goes out this long after its streams appear
-_GRACE_S = 10.0  # wall time a replay may wait for its last decisions after the data ends
+_GRACE_S = 10.0  # wall time a played replay may stand still before it is stopped
+_WATCH_S = 0.1  # how often the watch looks at the replay's progress
+#: Stream time the player sends at once, and may have sent beyond what the session has
+#: read. Small: a session that pulls what has piled up sees the streams' samples
+#: interleaved otherwise than the original did (seed 000 then pairs a calibration trial
+#: with another fixation: found with the session's start delayed by 8 s, when the
+#: player, 20 s at a time, paid off the wall time it owed in a burst).
+_AHEAD_S = 0.25
+_IDLE_S = 0.0002  # the player's wait for the session to read on
 #: Exclusions that depend on the machine's timing or on how the streams' chunks
 #: interleaved, not on the data: a replay takes them from the original.
 _TIMING_REASONS = ("late", "no release within", "no move marker within", "unknown marker",
@@ -151,13 +160,48 @@ class RecordingPlayer:
                 timing_description(out, self.clock)
             self._outlets[role] = StreamOutlet(out)
 
-    def play(self) -> None:
-        """Push every recorded sample at its time (blocking); sets :attr:`done` at the end."""
+    def play(self, session: LiveSession | None = None) -> None:
+        """Push every recorded sample at its time (blocking); sets :attr:`done` at the end.
+
+        With ``session`` (the replay's), nothing goes out before its loop reads (an inlet
+        drops what came before it connected, the session what came before its loop), and
+        the player sends at most :data:`_AHEAD_S` of stream time at once, and only once
+        the loop has read all but the last :data:`_AHEAD_S` of what was sent, however
+        slow the machine (an inlet holds 120 s: at 20 times the original's 20, half a
+        second of wall time). It stops early if the session ends.
+        """
         from mne_lsl.lsl import local_clock
 
+        try:
+            if session is None or self._wait_for_reading(session):
+                self._play(session, local_clock)
+        finally:
+            self.done.set()
+
+    def _wait_for_reading(self, session: LiveSession) -> bool:
+        while not session.reading.wait(_WATCH_S):
+            if session.finished.is_set():
+                return False
+        return True
+
+    def _keep_behind(self, session: LiveSession | None) -> bool:
+        """Wait until ``session`` has read all but the last :data:`_AHEAD_S` of the EEG
+        sent (it reads on, so this ends); False if the session ended meanwhile."""
+        if session is None:
+            return True
+        while not session.finished.is_set():
+            read = session.last_read_stamp()
+            if self._sent_eeg_s - (self._origin_s if read is None else read) <= _AHEAD_S:
+                return True
+            time.sleep(_IDLE_S)
+        return False
+
+    def _play(self, session: LiveSession | None, local_clock: Callable[[], float]) -> None:
         events = sorted((float(stamp), role, i) for role, stamps in self.stamps.items()
                         for i, stamp in enumerate(stamps))
         shift = self.clock.origin_stream_s - self.first
+        # the EEG sent so far, on the replay's stream clock
+        self._origin_s = self._sent_eeg_s = self.clock.origin_stream_s
 
         def wait_until(stamp: float) -> None:  # a recorded stamp's local time
             target = self.clock.to_local(stamp + shift)
@@ -166,7 +210,11 @@ class RecordingPlayer:
         k = 0
         while k < len(events):
             wait_until(events[k][0])
-            due = self.clock.to_stream(local_clock()) - shift
+            if not self._keep_behind(session):
+                return
+            # what is due, but no more than _AHEAD_S at once (a player that waited owes
+            # a lot)
+            due = min(self.clock.to_stream(local_clock()) - shift, events[k][0] + _AHEAD_S)
             batch: dict[str, list[int]] = {}
             while k < len(events) and events[k][0] <= due:
                 batch.setdefault(events[k][1], []).append(events[k][2])
@@ -188,6 +236,8 @@ class RecordingPlayer:
                     for row, stamp in zip(values[idx], stamps, strict=True):
                         self._outlets[role].push_sample(np.asarray(row, np.float64),
                                                         timestamp=float(stamp))
+                if role == "eeg":
+                    self._sent_eeg_s = float(stamps[-1])
         # a little rest after the last sample: the session decides the last trial
         eeg = self.parts["eeg"]
         fs = float(eeg["info"]["nominal_srate"][0])
@@ -196,9 +246,11 @@ class RecordingPlayer:
         stamps = last + (1 + np.arange(tail.shape[0])) / fs
         for start in range(0, tail.shape[0], 8):
             wait_until(stamps[min(start + 7, len(stamps) - 1)])
+            if not self._keep_behind(session):
+                return
             self._outlets["eeg"].push_chunk(tail[start:start + 8],
                                             timestamp=stamps[start:start + 8] + shift)
-        self.done.set()
+            self._sent_eeg_s = float(stamps[start:start + 8][-1] + shift)
 
     def close(self) -> None:
         """Destroy the outlets."""
@@ -259,9 +311,12 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
     import_before_the_loop()
     for n, part in enumerate(parts):
         first = None if saved[n] is None else float(saved[n][1]["first_eeg_stamp"])
-        # a part that a stop or a crash ended: the next part began at this trial
-        stop_after = None if n + 1 >= len(parts) or saved[n + 1] is None else \
-            int(saved[n + 1][0])
+        # where this part ends: the trial the next part began at (a stop or a crash ended
+        # it), or the original's last trial if it never completed; None: its own end
+        if n + 1 < len(parts):
+            stop_after = None if saved[n + 1] is None else int(saved[n + 1][0])
+        else:
+            stop_after = None if complete else len(rows)
         player = RecordingPlayer(part, config, speed, first_stamp=first)
         player.open()
         # the first part starts the replay's session, each later one resumes it (its
@@ -271,42 +326,62 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
                               output_suffix=REPLAY_SUFFIX, record=False,
                               wait_for_listener=False, timing=timing,
                               stop_after=stop_after, **kwargs)
-        feeder = threading.Thread(target=player.play, name="replay", daemon=True)
+        feeder = threading.Thread(target=player.play, args=(session,), name="replay",
+                                  daemon=True)
         feeder.start()
-
-        def stop_when_played(player=player, session=session, last=n == len(parts) - 1) -> None:
-            player.done.wait()
-            time.sleep(1.0)  # the last window's decision
-            if not last or not complete:  # the original stopped here too
-                session.stop_event.set()
-                return
-            # the original completed: so must the replay, once its data is played; one
-            # that still waits has diverged (it stops, and its decisions say where)
-            if not session.finished.wait(_GRACE_S):
-                logger.warning("the recording is played and the replay still waits for a "
-                               "trial; stopping it (its decisions differ from the original's)")
-                session.stop_event.set()
-        threading.Thread(target=stop_when_played, daemon=True).start()
+        threading.Thread(target=_stop_when_stuck, args=(player, session, stop_after),
+                         name="replay-watch", daemon=True).start()
         result = session.run()
         feeder.join(timeout=5.0)
         player.close()
+        copied: list[int] = []
         if stop_after is not None and len(session.records) < stop_after:
-            unrecorded += _copy_unrecorded(rows[len(session.records):stop_after], out)
+            copied = _copy_unrecorded(rows[len(session.records):stop_after], out)
+            unrecorded += copied
     if unrecorded:
         logger.warning("trials %s were committed but not recorded (a crash cut the "
                        "recording): taken from the original's store, not replayed",
                        _ranges(unrecorded))
     # a replay of a complete session that had to be stopped has diverged: its records
-    # say up to where it agreed
-    mine = [(r.trial, r.decision) for r in session.records]
+    # say up to where it agreed (the last part's copied trials are the original's)
     theirs = [(t["trial"], t["decision"]) for t in original]
+    mine = [(r.trial, r.decision) for r in session.records] + [
+        pair for pair in theirs if pair[0] in copied]
     verdict = {"replay_of": str(run_dir), "same_decisions": mine == theirs,
                "n_trials": len(mine), "n_original": len(theirs),
                "differing_trials": [t for (t, d), (_, o) in zip(mine, theirs) if d != o],
                "not_replayed": unrecorded}
     rd.write_json_exclusive(out / REPLAY_FILENAME, verdict)
-    result.update({k: verdict[k] for k in ("replay_of", "same_decisions", "not_replayed")})
+    result.update(verdict)
     return result
+
+
+def _stop_when_stuck(player: RecordingPlayer, session: LiveSession,
+                     stop_after: int | None) -> None:
+    """Once the part is played, let ``session`` end by itself (its last trial, or
+    ``stop_after``) for as long as it moves; stop it once it has stood still for
+    :data:`_GRACE_S`.
+
+    A loaded machine reads a fast replay's samples, and fits its decoder, long after the
+    player sent them: the wait is for the loop to stand still (no sample read, no trial
+    committed, no fit under way), never a fixed time. A session that stands still with
+    the data played waits for a trial the recording does not hold: it has diverged, or
+    the original's last trials were never recorded (a crash cut the recording).
+    """
+    player.done.wait()
+    seen, since = None, time.monotonic()
+    while not session.finished.wait(_WATCH_S):
+        now = session.progress()
+        if now != seen or now[2]:
+            seen, since = now, time.monotonic()
+        elif time.monotonic() - since >= _GRACE_S:
+            logger.warning("the recording is played and the replay has waited %g s for "
+                           "trial %d with nothing to read; stopping it%s", _GRACE_S, now[1],
+                           " (its decisions differ from the original's)" if stop_after is None
+                           else " (the original's trials the recording lacks are taken from "
+                           "its store)")
+            session.stop_event.set()
+            return
 
 
 def _copy_unrecorded(rows: list[tuple[dict, dict | None]], out: Path) -> list[int]:

@@ -142,6 +142,8 @@ class LiveSession:
         self.pause_event = threading.Event()
         #: Set when :meth:`run` has returned (complete, stopped or failed).
         self.finished = threading.Event()
+        #: Set when the loop begins to read the streams (what came before is unseen).
+        self.reading = threading.Event()
         if resume:
             path = run_store.check_existing(self.run_dir)
             if (self.run_dir / RESULTS_FILENAME).exists():
@@ -223,6 +225,22 @@ class LiveSession:
             return None
         reason = self.timing.get(trial)
         return reason if reason and reason.startswith(kind) else None
+
+    def last_read_stamp(self) -> float | None:
+        """The EEG stream's time stamp of the last sample the loop read (None: none yet)."""
+        buffer = getattr(self, "buffer", None)  # made when the streams connect
+        return None if buffer is None else buffer.last_stamp
+
+    def progress(self) -> tuple[int, int, bool]:
+        """What the loop has done so far: ``(samples read, trials committed, fitting)``.
+
+        A replay waits while this moves (a loaded machine reads a fast replay's samples
+        long after they were sent), and stops a session only once it stands still.
+        """
+        buffer = getattr(self, "buffer", None)  # made when the streams connect
+        fitting = getattr(getattr(self, "paradigm", None), "fitting_thread", None)
+        return (0 if buffer is None else int(buffer.n_received), len(self.records),
+                fitting is not None and fitting.is_alive())
 
     def stream_now(self) -> float | None:
         """The EEG stream's time now (its clock advanced from the last sample received)."""
@@ -506,6 +524,7 @@ class LiveSession:
         eeg_in = self.inputs["eeg"]
         last_eeg_wall = time.monotonic()
         stalled = False
+        self.reading.set()
         while not self.paradigm.done() and not self.stop_event.is_set():
             if self.stop_after is not None and len(self.records) >= self.stop_after:
                 self.stop_event.set()

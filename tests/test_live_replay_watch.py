@@ -16,11 +16,15 @@ from neurocoach.experiments.live import replay
 class _Session:
     """What the watch reads of a session: its progress, its events."""
 
-    def __init__(self, steps):
+    def __init__(self, steps, read_s=10.0):
         self.steps = list(steps)  # progress tuples, one per look, the last repeated
         self.finished = threading.Event()
         self.stop_event = threading.Event()
         self.looks = 0
+        self.read_s = read_s  # the last EEG stamp read
+
+    def last_read_stamp(self):
+        return self.read_s
 
     def progress(self):
         self.looks += 1
@@ -28,28 +32,38 @@ class _Session:
 
 
 class _Player:
-    def __init__(self):
+    def __init__(self, sent_s):
         self.done = threading.Event()
         self.done.set()
+        self.sent_eeg_s = sent_s
 
 
 @pytest.fixture(autouse=True)
 def quick(monkeypatch):
     monkeypatch.setattr(replay, "_WATCH_S", 0.01)
     monkeypatch.setattr(replay, "_GRACE_S", 0.2)
+    monkeypatch.setattr(replay, "_QUIET_S", 0.05)
 
 
-def _watch(session, stop_after=None):
+def _watch(session, stop_after=None, sent_s=20.0):
+    """How long the watch let ``session`` run after its part was played (s)."""
     started = time.monotonic()
-    replay._stop_when_stuck(_Player(), session, stop_after)
+    replay._stop_when_stuck(_Player(sent_s), session, stop_after)
     return time.monotonic() - started
 
 
 def test_a_session_that_stands_still_is_stopped_after_the_grace():
-    session = _Session([(100, 5, False)])
+    session = _Session([(100, 5, False)])  # it read up to 10 s of the 20 s sent
     waited = _watch(session)
     assert session.stop_event.is_set()
     assert 0.2 <= waited < 1.0
+
+
+def test_one_that_read_every_sample_sent_is_stopped_sooner():
+    session = _Session([(100, 5, False)], read_s=20.0 - 0.05)  # within the tolerance
+    waited = _watch(session, stop_after=9)
+    assert session.stop_event.is_set()
+    assert 0.05 <= waited < 0.2
 
 
 def test_reading_and_deciding_keep_the_session_going_past_the_grace():

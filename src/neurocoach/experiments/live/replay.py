@@ -50,6 +50,7 @@ REPLAY_FILENAME = "replay.json"
 _TAIL_S = 2.0  # stream time played after the last recorded sample (rest, no trial)
 _LEAD_S = 5.0  # the replay's first sample goes out this long after its streams appear
 _GRACE_S = 10.0  # wall time a played replay may stand still before it is stopped
+_QUIET_S = 3.0  # ... once its loop has read every sample sent
 _WATCH_S = 0.1  # how often the watch looks at the replay's progress
 #: Stream time the player sends at once, and may have sent beyond what the session has
 #: read. Small: a session that pulls what has piled up sees the streams' samples
@@ -58,6 +59,7 @@ _WATCH_S = 0.1  # how often the watch looks at the replay's progress
 #: player, 20 s at a time, paid off the wall time it owed in a burst).
 _AHEAD_S = 0.25
 _IDLE_S = 0.0002  # the player's wait for the session to read on
+_READ_TOLERANCE_S = 0.1  # a read stamp this close to the last sent is all of it (clocksync)
 #: Exclusions that depend on the machine's timing or on how the streams' chunks
 #: interleaved, not on the data: a replay takes them from the original.
 _TIMING_REASONS = ("late", "no release within", "no move marker within", "unknown marker",
@@ -107,6 +109,8 @@ class RecordingPlayer:
             "speed", speed, min_value=0.01, max_value=10_000.0)
         self.config = config
         self.done = threading.Event()
+        #: The stamp of the last EEG sample sent, on the replay's stream clock (None: none).
+        self.sent_eeg_s: float | None = None
         starts = [float(s["time_stamps"][0]) for s in self.parts.values()
                   if len(s["time_stamps"])]
         self.first = min(starts)
@@ -191,7 +195,7 @@ class RecordingPlayer:
             return True
         while not session.finished.is_set():
             read = session.last_read_stamp()
-            if self._sent_eeg_s - (self._origin_s if read is None else read) <= _AHEAD_S:
+            if self.sent_eeg_s - (self._origin_s if read is None else read) <= _AHEAD_S:
                 return True
             time.sleep(_IDLE_S)
         return False
@@ -201,7 +205,7 @@ class RecordingPlayer:
                         for i, stamp in enumerate(stamps))
         shift = self.clock.origin_stream_s - self.first
         # the EEG sent so far, on the replay's stream clock
-        self._origin_s = self._sent_eeg_s = self.clock.origin_stream_s
+        self._origin_s = self.sent_eeg_s = self.clock.origin_stream_s
 
         def wait_until(stamp: float) -> None:  # a recorded stamp's local time
             target = self.clock.to_local(stamp + shift)
@@ -237,7 +241,7 @@ class RecordingPlayer:
                         self._outlets[role].push_sample(np.asarray(row, np.float64),
                                                         timestamp=float(stamp))
                 if role == "eeg":
-                    self._sent_eeg_s = float(stamps[-1])
+                    self.sent_eeg_s = float(stamps[-1])
         # a little rest after the last sample: the session decides the last trial
         eeg = self.parts["eeg"]
         fs = float(eeg["info"]["nominal_srate"][0])
@@ -250,7 +254,7 @@ class RecordingPlayer:
                 return
             self._outlets["eeg"].push_chunk(tail[start:start + 8],
                                             timestamp=stamps[start:start + 8] + shift)
-            self._sent_eeg_s = float(stamps[start:start + 8][-1] + shift)
+            self.sent_eeg_s = float(stamps[start:start + 8][-1] + shift)
 
     def close(self) -> None:
         """Destroy the outlets."""
@@ -360,7 +364,7 @@ def _stop_when_stuck(player: RecordingPlayer, session: LiveSession,
                      stop_after: int | None) -> None:
     """Once the part is played, let ``session`` end by itself (its last trial, or
     ``stop_after``) for as long as it moves; stop it once it has stood still for
-    :data:`_GRACE_S`.
+    :data:`_QUIET_S` with every sample sent read, or for :data:`_GRACE_S` in any case.
 
     A loaded machine reads a fast replay's samples, and fits its decoder, long after the
     player sent them: the wait is for the loop to stand still (no sample read, no trial
@@ -374,9 +378,14 @@ def _stop_when_stuck(player: RecordingPlayer, session: LiveSession,
         now = session.progress()
         if now != seen or now[2]:
             seen, since = now, time.monotonic()
-        elif time.monotonic() - since >= _GRACE_S:
-            logger.warning("the recording is played and the replay has waited %g s for "
-                           "trial %d with nothing to read; stopping it%s", _GRACE_S, now[1],
+            continue
+        read = session.last_read_stamp()
+        read_all = (read is not None and player.sent_eeg_s is not None
+                    and read >= player.sent_eeg_s - _READ_TOLERANCE_S)
+        still_s = time.monotonic() - since
+        if still_s >= (_QUIET_S if read_all else _GRACE_S):
+            logger.warning("the recording is played and the replay has waited %.0f s for "
+                           "trial %d with nothing to read; stopping it%s", still_s, now[1],
                            " (its decisions differ from the original's)" if stop_after is None
                            else " (the original's trials the recording lacks are taken from "
                            "its store)")

@@ -195,7 +195,11 @@ def test_every_help_text_reads_whole_at_80_columns():
         assert "Usage" in text, command
         assert "…" not in text, (command, [line for line in text.splitlines() if "…" in line])
         assert max(len(line) for line in text.splitlines()) <= 80, command
-    assert "shot, sac_her, tqc_her" in " ".join(helps["experiment seed002"].split())
+    # every algorithm, in order, over the wrapped lines (the box's borders left out)
+    from neurocoach.experiments.seed002.config import ALGORITHM_NAMES
+
+    seed002_help = " ".join(helps["experiment seed002"].replace("│", " ").split())
+    assert "subset of: " + ", ".join(ALGORITHM_NAMES) + "." in seed002_help
     # rich reads "[word]" as markup and drops it: the --engine help lost its "[ray]" extra
     for command, texts in raw_helps.items():
         shown = " ".join(helps[command].split())

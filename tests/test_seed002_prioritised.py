@@ -125,6 +125,24 @@ def test_the_ablation_is_ddpg_her_with_the_buffer_at_stages_2_and_3():
         _filled(BallMovedReplayBuffer, {"still": []}, [], moved_batch_fraction=1.5)
 
 
+def test_the_combined_ablation_is_both_changes_and_nothing_else():
+    """``ddpg_her_seed_reward_ball_moved``: the seed's reward in training and the
+    ball-moved batches, each as its own ablation has it."""
+    from neurocoach.experiments.seed002.agents import her_kwargs
+    from neurocoach.experiments.seed002.study import Seed002Config
+
+    both = cfg.algorithm_settings("ddpg_her_seed_reward_ball_moved", "small")
+    reward = cfg.algorithm_settings("ddpg_her_seed_reward", "small")
+    moved = cfg.algorithm_settings("ddpg_her_ball_moved", "small")
+    assert both == {**reward, "moved_batch_fraction": moved["moved_batch_fraction"]}
+    assert both == {**moved, "train_our_penalties": reward["train_our_penalties"]}
+    assert her_kwargs(both)["replay_buffer_class"] is BallMovedReplayBuffer
+    assert cfg.train_env_options(both) == cfg.train_env_options(reward) != \
+        cfg.train_env_options(moved)
+    with pytest.raises(InputError, match=r"runs at stages \[2, 3\] only"):
+        Seed002Config(algorithms=("ddpg_her_seed_reward_ball_moved",), stages=(1,))
+
+
 def test_a_run_trains_with_the_buffer(tmp_path, monkeypatch):
     from neurocoach.experiments.seed002.study import RunSpec
     from neurocoach.experiments.seed002.train import train_run

@@ -183,6 +183,19 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
                                               "which the red ball moved over 0.01 m "
                                               "(stages 2-3: the achieved goal is the ball)")},
     },
+    # issue 23's next: the two ablations that gained, together (the seed's reward in
+    # training, half of each batch from ball-moved episodes)
+    "ddpg_her_seed_reward_ball_moved": {
+        "class": "BaselinesDDPG", "her": True, "stages": (2, 3),
+        "settings": {**_BASELINES_DDPG_HER,
+                     "train_our_penalties": (False, _SEED + "'s reward in training, as "
+                                             "ddpg_her_seed_reward; test episodes keep "
+                                             "v0's rules"),
+                     "moved_batch_fraction": (0.5, "half of each batch from episodes in "
+                                              "which the red ball moved, as "
+                                              "ddpg_her_ball_moved (Zhao and Tresp "
+                                              "2018)")},
+    },
     "ddpg_her_demo": {
         "class": "DemoDDPG", "her": True,
         "settings": {**_BASELINES_DDPG_HER,

@@ -45,25 +45,27 @@ def quick(monkeypatch):
     monkeypatch.setattr(replay, "_QUIET_S", 0.05)
 
 
-def _watch(session, stop_after=None, sent_s=20.0):
+def _watch(session, stop_after=None, sent_s=20.0, stuck=None):
     """How long the watch let ``session`` run after its part was played (s)."""
     started = time.monotonic()
-    replay._stop_when_stuck(_Player(sent_s), session, stop_after)
+    replay._stop_when_stuck(_Player(sent_s), session, stop_after,
+                            {} if stuck is None else stuck)
     return time.monotonic() - started
 
 
 def test_a_session_that_stands_still_is_stopped_after_the_grace():
-    session = _Session([(100, 5, False)])  # it read up to 10 s of the 20 s sent
-    waited = _watch(session)
-    assert session.stop_event.is_set()
+    session, stuck = _Session([(100, 5, False)]), {}  # it read 10 s of the 20 s sent
+    waited = _watch(session, stuck=stuck)
+    assert session.stop_event.is_set() and stuck == {"read_all": False}
     assert 0.2 <= waited < 1.0
 
 
-def test_one_that_read_every_sample_sent_is_stopped_sooner():
-    session = _Session([(100, 5, False)], read_s=20.0 - 0.05)  # within the tolerance
-    waited = _watch(session, stop_after=9)
-    assert session.stop_event.is_set()
-    assert 0.05 <= waited < 0.2
+def test_one_that_read_every_sample_sent_is_stopped_sooner(monkeypatch):
+    monkeypatch.setattr(replay, "_GRACE_S", 1.0)
+    session, stuck = _Session([(100, 5, False)], read_s=20.0 - 0.05), {}  # within tolerance
+    waited = _watch(session, stop_after=9, stuck=stuck)
+    assert session.stop_event.is_set() and stuck == {"read_all": True}
+    assert 0.05 <= waited < 1.0
 
 
 def test_reading_and_deciding_keep_the_session_going_past_the_grace():
@@ -82,8 +84,14 @@ def test_a_fit_under_way_is_never_standing_still():
 
 
 def test_a_session_that_ends_by_itself_is_not_stopped():
-    session = _Session([(100 + k, 5, False) for k in range(1000)])
+    session, stuck = _Session([(100 + k, 5, False) for k in range(1000)]), {}
     threading.Timer(0.3, session.finished.set).start()
-    waited = _watch(session)
-    assert not session.stop_event.is_set()
+    waited = _watch(session, stuck=stuck)
+    assert not session.stop_event.is_set() and stuck == {}
     assert 0.3 <= waited < 1.0
+
+
+@pytest.mark.parametrize("trials, said", [([7], "7"), ([3, 4, 5, 9], "3-5, 9"),
+                                          ([176, 10, 11, 175], "10-11, 175-176")])
+def test_trials_not_replayed_are_said_as_runs(trials, said):
+    assert replay.trial_ranges(trials) == said

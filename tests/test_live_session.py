@@ -240,3 +240,18 @@ def test_the_replay_decides_every_trial_as_the_session_did(faulty):
     mine = [(t["trial"], t["decision"]) for t in replay["trials"]]
     theirs = [(t["trial"], t["decision"]) for t in run.result["trials"]]
     assert mine == theirs
+
+
+def test_the_replay_of_a_stopped_session_stops_at_its_last_trial(tmp_path):
+    """A session the operator stopped never completed: its replay decides its trials as
+    it did and stops at its trial count, not at a decision of its own past it."""
+    run = run_live(tmp_path / "run", "seed001", calibration=25, online=6,
+                   session_kwargs={"stop_after": 8})
+    assert run.result == {"stopped": True, "trials": 8}
+    out = tmp_path / "replay"
+    out.mkdir()
+    replay = replay_session(run.run_dir, out, speed=20.0)
+    verdict = {k: replay[k] for k in ("n_trials", "n_original", "differing_trials",
+                                      "not_replayed")}
+    assert replay["stopped"] and replay["same_decisions"] is True, verdict
+    assert verdict["n_trials"] == verdict["n_original"] == 8, verdict

@@ -224,7 +224,7 @@ def replay(
     from neurocoach.store import run_dir as rd
 
     factor = _speed(speed)
-    from neurocoach.experiments.live.replay import check_replayable
+    from neurocoach.experiments.live.replay import check_replayable, trial_ranges
 
     check_replayable(run_dir)  # before --out is made
     target = rd.new_run_dir(out, "live-replay")
@@ -237,9 +237,9 @@ def replay(
         _print_results(result, target)
     skipped = result.get("not_replayed") or []
     if skipped:
-        console.print(f"trials {skipped[0]}-{skipped[-1]} were committed but not recorded (a "
-                      "crash cut the recording): taken from the original's store, not "
-                      "replayed")
+        console.print(f"trials {trial_ranges(skipped)} were committed but not recorded (a "
+                      "crash or a stop cut the recording): taken from the original's store, "
+                      "not replayed")
     same = result.get("same_decisions")
     if same is not None:
         console.print("every trial's decision equals the original's" if same else

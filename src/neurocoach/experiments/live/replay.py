@@ -38,7 +38,7 @@ from neurocoach.store import run_dir as rd
 from neurocoach.store import run_store
 
 __all__ = ["REPLAY_FILENAME", "REPLAY_SUFFIX", "RecordingPlayer", "check_replayable",
-           "replay_session"]
+           "replay_session", "trial_ranges"]
 
 logger = logging.getLogger(__name__)
 
@@ -53,10 +53,10 @@ _GRACE_S = 10.0  # wall time a played replay may stand still before it is stoppe
 _QUIET_S = 3.0  # ... once its loop has read every sample sent
 _WATCH_S = 0.1  # how often the watch looks at the replay's progress
 #: Stream time the player sends at once, and may have sent beyond what the session has
-#: read. Small: a session that pulls what has piled up sees the streams' samples
-#: interleaved otherwise than the original did (seed 000 then pairs a calibration trial
-#: with another fixation: found with the session's start delayed by 8 s, when the
-#: player, 20 s at a time, paid off the wall time it owed in a burst).
+#: read before it sends more. Small: a session that pulls what has piled up sees the
+#: streams' samples interleaved otherwise than the original did (seed 000 then pairs a
+#: calibration trial with another fixation: found with the session's start delayed by
+#: 8 s, when the player, 20 s at a time, paid off the wall time it owed in a burst).
 _AHEAD_S = 0.25
 _IDLE_S = 0.0002  # the player's wait for the session to read on
 _READ_TOLERANCE_S = 0.1  # a read stamp this close to the last sent is all of it (clocksync)
@@ -111,6 +111,9 @@ class RecordingPlayer:
         self.done = threading.Event()
         #: The stamp of the last EEG sample sent, on the replay's stream clock (None: none).
         self.sent_eeg_s: float | None = None
+        self._origin_s = 0.0  # the first sample's, on that clock (set when play starts)
+        #: What :meth:`play` raised, if it did (``replay_session`` raises it again).
+        self.error: Exception | None = None
         starts = [float(s["time_stamps"][0]) for s in self.parts.values()
                   if len(s["time_stamps"])]
         self.first = min(starts)
@@ -167,18 +170,23 @@ class RecordingPlayer:
     def play(self, session: LiveSession | None = None) -> None:
         """Push every recorded sample at its time (blocking); sets :attr:`done` at the end.
 
-        With ``session`` (the replay's), nothing goes out before its loop reads (an inlet
-        drops what came before it connected, the session what came before its loop), and
-        the player sends at most :data:`_AHEAD_S` of stream time at once, and only once
-        the loop has read all but the last :data:`_AHEAD_S` of what was sent, however
-        slow the machine (an inlet holds 120 s: at 20 times the original's 20, half a
-        second of wall time). It stops early if the session ends.
+        Parameters
+        ----------
+        session : LiveSession, optional
+            The replay's. Nothing goes out before its loop reads (an inlet drops what came
+            before it connected, the session what came before its loop); the player then
+            sends at most :data:`_AHEAD_S` of stream time at once, and only once the loop
+            has read all but the last :data:`_AHEAD_S` of the EEG sent (so at most twice
+            that is unread), however slow the machine (an inlet holds 120 s: at 20 times
+            the original's 20, 0.3 s of wall time). It stops early if the session ends.
         """
         from mne_lsl.lsl import local_clock
 
         try:
             if session is None or self._wait_for_reading(session):
                 self._play(session, local_clock)
+        except Exception as err:  # noqa: BLE001 (raised again by replay_session)
+            self.error = err
         finally:
             self.done.set()
 
@@ -189,8 +197,10 @@ class RecordingPlayer:
         return True
 
     def _keep_behind(self, session: LiveSession | None) -> bool:
-        """Wait until ``session`` has read all but the last :data:`_AHEAD_S` of the EEG
-        sent (it reads on, so this ends); False if the session ended meanwhile."""
+        """Wait for ``session`` to read all but the last :data:`_AHEAD_S` of the EEG sent.
+
+        It reads on, so this ends; False if the session ended meanwhile.
+        """
         if session is None:
             return True
         while not session.finished.is_set():
@@ -293,9 +303,11 @@ def check_replayable(run_dir: Path) -> tuple[dict[str, Any], LabConfig, list[Pat
 def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) -> dict[str, Any]:
     """Replay the session of ``run_dir`` into the new run directory ``out``.
 
-    Returns the replay's ``live.json`` with ``replay_of`` (the original directory),
-    ``same_decisions`` (whether every trial's decision equals the original's) and
-    ``not_replayed``; the verdict is also written to :data:`REPLAY_FILENAME`.
+    Returns the replay's ``live.json`` (``{"stopped": True, "trials": n}`` for a
+    session that did not complete) with the verdict, also written to
+    :data:`REPLAY_FILENAME`: ``replay_of`` (the original directory), ``same_decisions``
+    (whether every trial's decision equals the original's), ``n_trials``,
+    ``n_original``, ``differing_trials`` and ``not_replayed``.
     """
     run_dir = Path(run_dir)
     stored, config, parts = check_replayable(run_dir)
@@ -333,19 +345,27 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
         feeder = threading.Thread(target=player.play, args=(session,), name="replay",
                                   daemon=True)
         feeder.start()
-        threading.Thread(target=_stop_when_stuck, args=(player, session, stop_after),
+        stuck: dict[str, bool] = {}  # the watch's: whether it stopped the part, how
+        threading.Thread(target=_stop_when_stuck, args=(player, session, stop_after, stuck),
                          name="replay-watch", daemon=True).start()
         result = session.run()
         feeder.join(timeout=5.0)
         player.close()
+        if player.error is not None:
+            raise player.error
         copied: list[int] = []
         if stop_after is not None and len(session.records) < stop_after:
-            copied = _copy_unrecorded(rows[len(session.records):stop_after], out)
-            unrecorded += copied
+            if stuck.get("read_all"):  # the recording ends before those trials
+                copied = _copy_unrecorded(rows[len(session.records):stop_after], out)
+                unrecorded += copied
+            else:
+                logger.warning("the replay's part %d stopped at trial %d with samples "
+                               "unread: the original's later trials are not copied", n + 1,
+                               len(session.records))
     if unrecorded:
-        logger.warning("trials %s were committed but not recorded (a crash cut the "
-                       "recording): taken from the original's store, not replayed",
-                       _ranges(unrecorded))
+        logger.warning("trials %s were committed but not recorded (a crash or a stop cut "
+                       "the recording): taken from the original's store, not replayed",
+                       trial_ranges(unrecorded))
     # a replay of a complete session that had to be stopped has diverged: its records
     # say up to where it agreed (the last part's copied trials are the original's)
     theirs = [(t["trial"], t["decision"]) for t in original]
@@ -361,7 +381,7 @@ def replay_session(run_dir: Path, out: Path, speed: float = 1.0, **kwargs: Any) 
 
 
 def _stop_when_stuck(player: RecordingPlayer, session: LiveSession,
-                     stop_after: int | None) -> None:
+                     stop_after: int | None, stuck: dict[str, bool]) -> None:
     """Once the part is played, let ``session`` end by itself (its last trial, or
     ``stop_after``) for as long as it moves; stop it once it has stood still for
     :data:`_QUIET_S` with every sample sent read, or for :data:`_GRACE_S` in any case.
@@ -370,7 +390,9 @@ def _stop_when_stuck(player: RecordingPlayer, session: LiveSession,
     player sent them: the wait is for the loop to stand still (no sample read, no trial
     committed, no fit under way), never a fixed time. A session that stands still with
     the data played waits for a trial the recording does not hold: it has diverged, or
-    the original's last trials were never recorded (a crash cut the recording).
+    the original's last trials were never recorded (a crash or a stop cut the
+    recording). ``stuck["read_all"]`` says, for a session it stopped, whether every
+    sample sent had been read.
     """
     player.done.wait()
     seen, since = None, time.monotonic()
@@ -384,11 +406,10 @@ def _stop_when_stuck(player: RecordingPlayer, session: LiveSession,
                     and read >= player.sent_eeg_s - _READ_TOLERANCE_S)
         still_s = time.monotonic() - since
         if still_s >= (_QUIET_S if read_all else _GRACE_S):
-            logger.warning("the recording is played and the replay has waited %.0f s for "
-                           "trial %d with nothing to read; stopping it%s", still_s, now[1],
-                           " (its decisions differ from the original's)" if stop_after is None
-                           else " (the original's trials the recording lacks are taken from "
-                           "its store)")
+            stuck["read_all"] = read_all
+            logger.warning("the recording is played and the replay has stood still for "
+                           "%.0f s at trial %d, %s; stopping it", still_s, now[1],
+                           "every sample read" if read_all else "with samples unread")
             session.stop_event.set()
             return
 
@@ -408,5 +429,12 @@ def _copy_unrecorded(rows: list[tuple[dict, dict | None]], out: Path) -> list[in
     return [int(r["trial"]) for r, _ in rows]
 
 
-def _ranges(trials: list[int]) -> str:
-    return f"{trials[0]}-{trials[-1]}" if len(trials) > 1 else str(trials[0])
+def trial_ranges(trials: list[int]) -> str:
+    """Trial numbers as runs: ``[3, 4, 5, 9]`` -> ``"3-5, 9"``."""
+    runs: list[list[int]] = []
+    for t in sorted(trials):
+        if runs and t == runs[-1][1] + 1:
+            runs[-1][1] = t
+        else:
+            runs.append([t, t])
+    return ", ".join(f"{a}-{b}" if b > a else str(a) for a, b in runs)

@@ -111,7 +111,6 @@ class RecordingPlayer:
         self.done = threading.Event()
         #: The stamp of the last EEG sample sent, on the replay's stream clock (None: none).
         self.sent_eeg_s: float | None = None
-        self._origin_s = 0.0  # the first sample's, on that clock (set when play starts)
         #: What :meth:`play` raised, if it did (``replay_session`` raises it again).
         self.error: Exception | None = None
         starts = [float(s["time_stamps"][0]) for s in self.parts.values()
@@ -205,7 +204,8 @@ class RecordingPlayer:
             return True
         while not session.finished.is_set():
             read = session.last_read_stamp()
-            if self.sent_eeg_s - (self._origin_s if read is None else read) <= _AHEAD_S:
+            read_s = self.clock.origin_stream_s if read is None else read
+            if self.sent_eeg_s - read_s <= _AHEAD_S:
                 return True
             time.sleep(_IDLE_S)
         return False
@@ -215,7 +215,7 @@ class RecordingPlayer:
                         for i, stamp in enumerate(stamps))
         shift = self.clock.origin_stream_s - self.first
         # the EEG sent so far, on the replay's stream clock
-        self._origin_s = self.sent_eeg_s = self.clock.origin_stream_s
+        self.sent_eeg_s = self.clock.origin_stream_s
 
         def wait_until(stamp: float) -> None:  # a recorded stamp's local time
             target = self.clock.to_local(stamp + shift)

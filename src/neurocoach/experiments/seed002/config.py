@@ -111,6 +111,17 @@ _BASELINES_DDPG_HER = {**_BASELINES_DDPG,
                        "n_sampled_goal": (4, _BL_HER + " replay_k 4 (future_p = 0.8)"),
                        "her_copy_info": _HER_INFO}
 
+#: Issue 23's ablations' own settings, each shared by its run and the combined one.
+_SEED_REWARD = {"train_our_penalties": (False, _SEED + "'s reward in training: no foul or "
+                                        "out-of-court penalty (ours); test episodes keep "
+                                        "v0's rules")}
+_BALL_MOVED = {"moved_batch_fraction": (0.5, "Zhao and Tresp 2018 (energy-based hindsight "
+                                        "prioritisation) draw episodes in which the object "
+                                        "moved more often; here half of each batch comes "
+                                        "from episodes in which the red ball moved over "
+                                        "0.01 m (stages 2-3: the achieved goal is the "
+                                        "ball)")}
+
 ALGORITHMS: dict[str, dict[str, Any]] = {
     "ppo": {
         "class": "PPO", "her": False,
@@ -143,10 +154,7 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
     # issue 23's first ablation: trained on the seed's reward only, tested on v0's
     "ddpg_her_seed_reward": {
         "class": "BaselinesDDPG", "her": True,
-        "settings": {**_BASELINES_DDPG_HER,
-                     "train_our_penalties": (False, _SEED + "'s reward in training: no "
-                                             "foul or out-of-court penalty (ours); test "
-                                             "episodes keep v0's rules")},
+        "settings": {**_BASELINES_DDPG_HER, **_SEED_REWARD},
     },
     # issue 23's second: half the training episodes start with the gripper near the red
     # ball (Andrychowicz et al. 2017 start half with the object in hand); v0's rules
@@ -175,26 +183,13 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
     # issue 23's fourth: half of each batch from episodes in which the red ball moved
     "ddpg_her_ball_moved": {
         "class": "BaselinesDDPG", "her": True, "stages": (2, 3),
-        "settings": {**_BASELINES_DDPG_HER,
-                     "moved_batch_fraction": (0.5, "Zhao and Tresp 2018 (energy-based "
-                                              "hindsight prioritisation) draw episodes in "
-                                              "which the object moved more often; here "
-                                              "half of each batch comes from episodes in "
-                                              "which the red ball moved over 0.01 m "
-                                              "(stages 2-3: the achieved goal is the ball)")},
+        "settings": {**_BASELINES_DDPG_HER, **_BALL_MOVED},
     },
     # issue 23's next: the two ablations that gained, together (the seed's reward in
     # training, half of each batch from ball-moved episodes)
     "ddpg_her_seed_reward_ball_moved": {
         "class": "BaselinesDDPG", "her": True, "stages": (2, 3),
-        "settings": {**_BASELINES_DDPG_HER,
-                     "train_our_penalties": (False, _SEED + "'s reward in training, as "
-                                             "ddpg_her_seed_reward; test episodes keep "
-                                             "v0's rules"),
-                     "moved_batch_fraction": (0.5, "half of each batch from episodes in "
-                                              "which the red ball moved, as "
-                                              "ddpg_her_ball_moved (Zhao and Tresp "
-                                              "2018)")},
+        "settings": {**_BASELINES_DDPG_HER, **_SEED_REWARD, **_BALL_MOVED},
     },
     "ddpg_her_demo": {
         "class": "DemoDDPG", "her": True,

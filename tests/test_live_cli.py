@@ -112,6 +112,7 @@ def test_the_replay_of_both_parts_decides_as_the_session_did(crashed_and_resumed
                               timeout=300)
     assert replayed.returncode == 0, replayed.stdout + replayed.stderr
     assert "every trial's decision equals the original's" in replayed.stdout, replayed.stdout
+    assert "the replay's own latency" in replayed.stdout, replayed.stdout
     original = json.loads((run_dir / "live.json").read_text())
     replay = json.loads((out / "live.json").read_text())
     assert [(t["trial"], t["decision"]) for t in replay["trials"]] == [

@@ -68,3 +68,14 @@ def test_learn_compare_tables_fit_80_columns_with_the_longest_learner_name():
     text = rendered(learn_tables.summary_table(results), learn_tables.eeg_table(results))
     fits_80(text)
     assert longest in text
+
+
+def test_a_replay_s_summary_says_its_latency_is_its_own():
+    from neurocoach.report.live_tables import summary_lines
+
+    result = {"paradigm": "seed001", "trials": [], "config": {"protocol": {"deadline_s": 0.5}},
+              "latency_ms": {"p50": 2.0, "p99": 4000.0, "max": 4000.0, "n": 3}}
+    session, replay = summary_lines(result)[1], summary_lines(result, replay=True)[1]
+    assert session.startswith("latency (window's last sample to the decision): p50 2.0 ms")
+    assert replay.startswith("the replay's own latency (its playback waits for its loop")
+    assert session.endswith(replay.split("): ", 1)[1]) and "deadline 500 ms" in replay

@@ -142,10 +142,10 @@ def _start_ui(port: int):
     return ui
 
 
-def _print_results(result: dict, run_dir: Path) -> None:
+def _print_results(result: dict, run_dir: Path, replay: bool = False) -> None:
     from neurocoach.report.live_tables import summary_lines
 
-    for line in summary_lines(result):
+    for line in summary_lines(result, replay=replay):
         console.print(line)
     console.print(f"Run directory: {run_dir} (live.json, run.sqlite, "
                   f"{result.get('recording') or 'no recording'})")
@@ -234,7 +234,7 @@ def replay(
         console.print(f"the replay stopped at trial {result['trials']}: the recording ended "
                       "before the session did")
     else:
-        _print_results(result, target)
+        _print_results(result, target, replay=True)
     skipped = result.get("not_replayed") or []
     if skipped:
         console.print(f"trials {trial_ranges(skipped)} were committed but not recorded (a "

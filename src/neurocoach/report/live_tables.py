@@ -12,8 +12,12 @@ def _ms(value: float | None) -> str:
     return "-" if value is None else f"{value:.1f} ms"
 
 
-def summary_lines(result: dict[str, Any]) -> list[str]:
-    """A few lines: trials by phase and outcome, latency, faults, the learner's result."""
+def summary_lines(result: dict[str, Any], replay: bool = False) -> list[str]:
+    """A few lines: trials by phase and outcome, latency, faults, the learner's result.
+
+    ``replay``: the result is a replay's, whose latency is its own (its player waits for
+    its loop) and whose late trials are the original's; the latency line says so.
+    """
     trials = result.get("trials", [])
     phases = Counter(t["phase"] for t in trials)
     excluded = Counter(t["reason"] for t in trials if t["excluded"])
@@ -23,7 +27,10 @@ def summary_lines(result: dict[str, Any]) -> list[str]:
     lines = [f"{result.get('paradigm')}: {phases.get('calibration', 0)} calibration and "
              f"{phases.get('online', 0)} online trials; decisions "
              + (", ".join(f"{k} {v}" for k, v in sorted(decided.items(), key=str)) or "none"),
-             f"latency (window's last sample to the decision): p50 {_ms(lat.get('p50'))}, "
+             ("the replay's own latency (its playback waits for its loop; which trials were "
+              "late is the original's): " if replay else
+              "latency (window's last sample to the decision): ")
+             + f"p50 {_ms(lat.get('p50'))}, "
              f"p99 {_ms(lat.get('p99'))}, max {_ms(lat.get('max'))} over {lat.get('n', 0)} "
              f"decisions; deadline {1e3 * result['config']['protocol']['deadline_s']:.0f} ms"]
     if excluded:

@@ -11,6 +11,7 @@ import os
 from rich.console import Console
 
 from neurocoach.experiments.seed000 import learn_compare as lc
+from neurocoach.experiments.seed002 import config as seed002_config
 from neurocoach.report import learn_tables, seed002_tables
 
 
@@ -26,19 +27,23 @@ def fits_80(text: str) -> None:
     assert max(len(line) for line in text.splitlines()) <= 80, text
 
 
+LONGEST_ALGORITHM = max(seed002_config.ALGORITHM_NAMES, key=len)
+
+
 def seed002_results() -> dict:
-    row = {"algorithm": "ddpg_her", "stage": 3, "condition": "boccia:0.4", "seeds": 12,
+    row = {"algorithm": "ddpg_her", "stage": 3, "condition": "default:0.1", "seeds": 12,
            "timesteps": 7_680_000, "test_success_mean": 0.4012, "test_success_max": 0.7,
            "episodes_to_converge": 123456.0, "fraction_of_oracle": 0.4321,
            "oracle_success_same_episodes": 0.9275}
     eeg = {**row, "algorithm": "tqc_her", "eeg_model": "surrogate", "eeg_accuracy": 0.85}
     return {
         "size": "paper",
-        "results": [row, {**row, "algorithm": "tqc_her", "stage": 2, "fraction_of_oracle": None}],
-        "anchors": [{"stage": 3, "condition": "boccia:0.4", "random_success": 0.01,
+        "results": [row, {**row, "algorithm": "tqc_her", "stage": 2, "fraction_of_oracle": None},
+                    {**row, "algorithm": LONGEST_ALGORITHM}],
+        "anchors": [{"stage": 3, "condition": "default:0.1", "random_success": 0.01,
                      "textbook_success": 0.8025, "oracle_success": 0.9275}],
         "eeg": {"rows": [eeg, {**eeg, "eeg_model": None}]},
-        "seed_reported": {"table_i": [{"condition": "boccia:0.4", "test_success_max": 0.927,
+        "seed_reported": {"table_i": [{"condition": "default:0.1", "test_success_max": 0.927,
                                        "test_success_mean": 0.757}]},
     }
 
@@ -50,8 +55,14 @@ def test_seed002_tables_fit_80_columns_and_keep_the_seed_beside_ours():
     fits_80(text)
     assert "seed 002's Table I max/mean" in " ".join(text.split())  # the legend
     assert "12x7680k" in text and "0.927/0.757" in text  # the seed's cell beside ours
-    assert "surrogate 0.85" in text and "env" in text
+    eeg_lines = text.split("Learnt from a decoded EEG reward")[1].splitlines()
+    surrogate = next(i for i, line in enumerate(eeg_lines) if "surrogate" in line)
+    assert eeg_lines[surrogate + 1].split() == ["0.85"] and "env" in text  # model / accuracy
     assert "0.432" in text and "0.80" in text  # of oracle, textbook
+    # the longest --algos name, whole, on lines broken after its underscores
+    assert [line.split()[0] for line in text.splitlines() if line.startswith(
+        ("ddpg_her_ ", "seed_ ", "reward_ ", "ball_moved "))] == [
+            "ddpg_her_", "seed_", "reward_", "ball_moved"], text
 
 
 def test_learn_compare_tables_fit_80_columns_with_the_longest_learner_name():

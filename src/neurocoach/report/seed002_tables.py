@@ -39,6 +39,19 @@ def _of_oracle(row: dict) -> str:
     return "-" if frac is None else f"{frac:.3f}"
 
 
+def _folded(name: str, width: int = 11) -> str:
+    """An algorithm's name on lines of at most ``width`` characters, broken after its
+    underscores (``ddpg_her_`` / ``seed_`` / ``reward_`` / ``ball_moved``): the whole name is
+    kept, and the table keeps its 80 columns. A part longer than ``width`` stays whole."""
+    lines: list[str] = []
+    for part in name.replace("_", "_\n").split("\n"):
+        if lines and len(lines[-1]) + len(part) <= width:
+            lines[-1] += part
+        else:
+            lines.append(part)
+    return "\n".join(lines)
+
+
 def _cells(row: dict) -> list[str]:
     return [str(row["stage"]), row["condition"], f"{row['seeds']}x{_steps(row['timesteps'])}",
             f"{row['test_success_mean']:.2f}", f"{row['test_success_max']:.2f}",
@@ -57,7 +70,7 @@ def results_table(results: dict) -> Table:
         table.add_column(column, no_wrap=True)
     for r in results["results"]:
         s = seed.get(r["condition"]) if (r["algorithm"], r["stage"]) == ("ddpg_her", 3) else None
-        table.add_row(r["algorithm"], *_cells(r),
+        table.add_row(_folded(r["algorithm"]), *_cells(r),
                       f"{s['test_success_max']:.3f}/{s['test_success_mean']:.3f}" if s else "")
     return table
 
@@ -87,6 +100,7 @@ def eeg_table(results: dict) -> Table | None:
     for column in ("algorithm", "reward", *_HEADERS):
         table.add_column(column, no_wrap=True)
     for r in rows:
-        reward = "env" if r["eeg_model"] is None else f"{r['eeg_model']} {r['eeg_accuracy']:.2f}"
-        table.add_row(r["algorithm"], reward, *_cells(r))
+        # the model over its accuracy: the columns keep 80 with the default condition
+        reward = "env" if r["eeg_model"] is None else f"{r['eeg_model']}\n{r['eeg_accuracy']:.2f}"
+        table.add_row(_folded(r["algorithm"]), reward, *_cells(r))
     return table

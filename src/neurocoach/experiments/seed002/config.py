@@ -185,7 +185,7 @@ ALGORITHMS: dict[str, dict[str, Any]] = {
         "class": "BaselinesDDPG", "her": True, "stages": (2, 3),
         "settings": {**_BASELINES_DDPG_HER, **_BALL_MOVED},
     },
-    # issue 23's next: the two ablations that gained, together (the seed's reward in
+    # issue 23's fifth ablation: the two that gained, together (the seed's reward in
     # training, half of each batch from ball-moved episodes)
     "ddpg_her_seed_reward_ball_moved": {
         "class": "BaselinesDDPG", "her": True, "stages": (2, 3),

@@ -286,6 +286,7 @@ def test_seed000_s_cues_are_drawn_stamped_and_stop_ends_the_session(tmp_path):
     assert _not_blank(png) > 1.0
     streams = {s["info"]["name"][0]: s for s in load_recording(run.run_dir / "recording.xdf")}
     cues = streams[f"neurocoach-cues{run.suffix}"]
+    assert cues["time_series"][-1] == ["complete"]  # the recording holds the end
     # fixation and go are stamped ahead on the EEG stream's clock; feedback and the end's
     # "complete" when pushed, on the local clock (the page may draw "complete" before the
     # recorder stops)

@@ -12,6 +12,12 @@ has flushed anything (an empty file); nor does it tie the recorder's life to our
 the recorder's output goes to ``recording.log`` in the run directory, and the kernel
 stops the recorder when the loop's process ends (``PR_SET_PDEATHSIG``), whatever kills
 it.
+
+LabRecorder pulls each stream every 500 ms (``chunk_interval`` in its ``recording.h``)
+and, told to stop, ends each stream after its current wait without a last pull: a
+sample pushed in the last half second would be missing from the file (a session's
+"complete" was, in a test). :meth:`XDFRecorder.stop` therefore waits a pull and a margin
+before telling it to stop.
 """
 
 from __future__ import annotations
@@ -28,6 +34,9 @@ from neurocoach._validate import InputError
 __all__ = ["XDFRecorder", "load_recording"]
 
 logger = logging.getLogger(__name__)
+
+_PULL_INTERVAL_S = 0.5  # LabRecorder's chunk_interval: how often it pulls each stream
+_PULL_MARGIN_S = 0.3  # for a pull that a busy machine starts late
 
 
 def _labrecorder_cli() -> Path:
@@ -95,9 +104,15 @@ class XDFRecorder:
         return self._process is not None and self._process.poll() is None
 
     def stop(self, timeout_s: float = 10.0) -> None:
-        """Tell the recorder to finish the file (its footers) and wait for it."""
+        """Tell the recorder to finish the file (its footers) and wait for it.
+
+        What was pushed before the call is in the file: the recorder is given one more
+        pull of every stream (:data:`_PULL_INTERVAL_S` and a margin) before it is told.
+        """
         if self._process is None:
             return
+        if self.alive:
+            time.sleep(_PULL_INTERVAL_S + _PULL_MARGIN_S)
         try:
             self._process.stdin.write(b"\n")
             self._process.stdin.flush()

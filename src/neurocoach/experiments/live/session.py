@@ -469,7 +469,8 @@ class LiveSession:
                 self._linger(_FLUSH_S)
             self._to_screen("end", "complete", self._cues.push("complete"))
             self._decisions.push({"event": "complete"})
-            self._linger(0.2)  # and the completion markers
+            self._linger(0.2)  # the screen's report that it drew the end (the recorder's
+            # stop then waits for its pull of what came before it)
         finally:
             wait_for_fit(self.paradigm.fitting_thread)  # a stop may come while it saves
             if self.robot is not None:

@@ -287,11 +287,9 @@ def test_seed000_s_cues_are_drawn_stamped_and_stop_ends_the_session(tmp_path):
     streams = {s["info"]["name"][0]: s for s in load_recording(run.run_dir / "recording.xdf")}
     cues = streams[f"neurocoach-cues{run.suffix}"]
     assert cues["time_series"][-1] == ["complete"]  # the recording holds the end
-    # fixation and go are stamped ahead on the EEG stream's clock; feedback and the end's
-    # "complete" when pushed, on the local clock (the page may draw "complete" before the
-    # recorder stops)
-    due = [(v[0], t if v[0].startswith("feedback/") or v[0] == "complete"
-            else run.session.clock.to_local(t))
+    # every cue is stamped on the EEG stream's clock (fixation and go ahead, the rest when
+    # pushed): its due time on the local clock
+    due = [(v[0], run.session.clock.to_local(t))
            for v, t in zip(cues["time_series"], cues["time_stamps"], strict=True)]
     screen = streams[f"neurocoach-screen{run.suffix}"]
     delays = []

@@ -11,7 +11,10 @@ stream (type ``Markers``)  one sample per
                            "reason"}``; at the end ``{"event": "complete"}``
 ``neurocoach-cues``        protocol cue the participant's screen should draw:
                            ``state/<k>``, ``fixation``, ``go``, ``feedback/hit``,
-                           ``feedback/miss``, ``feedback/none``
+                           ``feedback/miss``, ``feedback/none``; at the end
+                           ``complete``. Stamped on the EEG stream's time base
+                           (the local clock for an amplifier, the virtual lab's
+                           own time above ``--speed 1``), fixation and go ahead
 ``neurocoach-robot``       robot command: ``{"move": <target>, "trial": k}``, ``{"halt":
                            reason}``
 ``neurocoach-screen``      cue the participant's screen drew, stamped when its frame

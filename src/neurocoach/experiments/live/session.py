@@ -257,11 +257,23 @@ class LiveSession:
         self.store.add_live_fault(self.run_id, entry)
         logger.warning("%s: %s (%s)", kind, detail, action)
 
-    def cue(self, text: str, stamp_s: float | None = None) -> None:
-        """Publish a protocol cue (stamped on the stream clock when given)."""
-        stamp = self._cues.push(text, timestamp=stamp_s)
-        self._to_screen("cue", text, self.clock.to_local(stamp) if stamp_s is not None
-                        else stamp)
+    def cue(self, text: str, stamp_s: float | None = None, kind: str = "cue") -> None:
+        """Publish a protocol cue, stamped on the EEG stream's time base.
+
+        Parameters
+        ----------
+        text : str
+        stamp_s : float, optional
+            When it is due, on the EEG stream's clock; by default now. Every cue keeps
+            the EEG's time base, so a recording holds them on one clock: the local clock
+            for an amplifier, the virtual lab's own time at ``--speed`` above 1.
+        kind : str
+            What the participant's screen makes of it (``"end"`` for the last).
+        """
+        if stamp_s is None:
+            stamp_s = self.clock.to_stream(self.local_clock())
+        self._cues.push(text, timestamp=stamp_s)
+        self._to_screen(kind, text, self.clock.to_local(stamp_s))
 
     def _to_screen(self, kind: str, text: str, due_local_s: float) -> None:
         """Log an event for the participant's screen (the page polls the log)."""
@@ -467,7 +479,7 @@ class LiveSession:
                 # the recorder writes in chunks: give it the last trial's samples before
                 # the lab stops on "complete"
                 self._linger(_FLUSH_S)
-            self._to_screen("end", "complete", self._cues.push("complete"))
+            self.cue("complete", kind="end")
             self._decisions.push({"event": "complete"})
             self._linger(0.2)  # the screen's report that it drew the end (the recorder's
             # stop then waits for its pull of what came before it)

@@ -27,6 +27,7 @@ A ``suffix`` keeps a replay's streams apart from the lab's (``neurocoach-decisio
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from typing import Any
 
 __all__ = ["MarkerOutlet", "output_streams"]
@@ -44,13 +45,19 @@ class MarkerOutlet:
     Parameters
     ----------
     name : str
+    describe : callable, optional
+        Writes into the stream's description before the outlet opens (the cues declare
+        the EEG's time base, on which they are stamped).
     """
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, describe: Callable[[Any], None] | None = None) -> None:
         from mne_lsl.lsl import StreamInfo, StreamOutlet
 
         self.name = name
-        self._outlet = StreamOutlet(StreamInfo(name, "Markers", 1, 0.0, "string", name))
+        info = StreamInfo(name, "Markers", 1, 0.0, "string", name)
+        if describe is not None:
+            describe(info)
+        self._outlet = StreamOutlet(info)
 
     def push(self, value: str | dict[str, Any], timestamp: float | None = None) -> float:
         """Push one marker (a dict goes as compact JSON); returns its time stamp."""

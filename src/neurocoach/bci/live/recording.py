@@ -28,10 +28,12 @@ import time
 from importlib.resources import files
 from pathlib import Path
 
+import numpy as np
+
 from neurocoach._processes import dies_with_this_process
 from neurocoach._validate import InputError
 
-__all__ = ["XDFRecorder", "load_recording"]
+__all__ = ["XDFRecorder", "declared_clock", "load_recording"]
 
 logger = logging.getLogger(__name__)
 
@@ -133,8 +135,72 @@ class XDFRecorder:
                 self._process.kill()
 
 
-def load_recording(path: str | Path) -> list[dict]:
+def declared_clock(stream: dict) -> tuple[float, float, float] | None:
+    """The time base a recorded stream's description declares, if not the local clock.
+
+    The virtual lab and a replay stamp their streams on a clock of their own (``local =
+    origin_local_s + (stamp - origin_stream_s) / speed``) and say so in the stream's
+    ``desc/neurocoach``.
+
+    Returns
+    -------
+    tuple of float or None
+        ``(speed, origin_stream_s, origin_local_s)``; None for a stream stamped on its
+        machine's local clock (an amplifier's).
+    """
+    try:
+        node = stream["info"]["desc"][0]["neurocoach"][0]
+        speed, origin_stream_s, origin_local_s = (
+            float(node[key][0]) for key in ("speed", "origin_stream_s", "origin_local_s"))
+    except (KeyError, IndexError, TypeError, ValueError):
+        return None
+    if speed == 1.0 and origin_stream_s == origin_local_s:
+        return None
+    return speed, origin_stream_s, origin_local_s
+
+
+def _source_id(stream: dict) -> str:
+    return (stream["info"].get("source_id") or [""])[0]
+
+
+def _synchronised(raw: dict, clock: tuple[float, float, float]) -> np.ndarray:
+    """A declared-clock stream's stamps with its clock offsets applied, shape (n_samples,).
+
+    LabRecorder measures each offset at a time on the local clock; pyxdf fits the
+    offsets against those times and evaluates the fit at the stamps, which for a stream
+    on a faster clock lie far outside them (a replay then saw markers and EEG shifted
+    by 2 ms against each other, half a sample at 256 Hz). Here the measurement times are
+    first put on the stream's own clock, and the line is Theil-Sen's (scipy), robust to
+    one offset measured on a busy machine.
+    """
+    from scipy.stats import theilslopes
+
+    stamps = np.asarray(raw["time_stamps"], float)
+    values = np.asarray(raw.get("clock_values", []), float)
+    if stamps.size == 0 or values.size == 0:
+        return stamps
+    speed, origin_stream_s, origin_local_s = clock
+    at = origin_stream_s + (np.asarray(raw["clock_times"], float) - origin_local_s) * speed
+    if values.size == 1 or np.ptp(at) == 0:
+        return stamps + float(np.median(values))
+    slope, intercept = theilslopes(values, at)[:2]
+    return stamps + intercept + slope * stamps
+
+
+def load_recording(path: str | Path, same_clock: dict[str, str] | None = None) -> list[dict]:
     """The streams of an XDF recording (:func:`pyxdf.load_xdf`, clocks synchronised).
+
+    A stream on a clock of its own (:func:`declared_clock`) has its offsets applied on
+    that clock (:func:`_synchronised`); the others as pyxdf applies them.
+
+    Parameters
+    ----------
+    path : str or Path
+    same_clock : dict of str to str, optional
+        Source id -> the source id whose declared clock its stamps are on, for a stream
+        that does not declare its own (a lab's markers, on its EEG's clock: a session
+        reads them so; the virtual lab's recordings before 2026-12-25 declared it on
+        the EEG alone).
 
     Raises
     ------
@@ -146,7 +212,21 @@ def load_recording(path: str | Path) -> list[dict]:
     path = Path(path)
     try:
         streams, _ = pyxdf.load_xdf(str(path), synchronize_clocks=True, dejitter_timestamps=False)
+        declared = {_source_id(s): declared_clock(s) for s in streams}
+        for source_id, other in (same_clock or {}).items():
+            if declared.get(source_id) is None and source_id in declared:
+                declared[source_id] = declared.get(other)
+        clocks = {i: c for i, s in enumerate(streams)
+                  if (c := declared[_source_id(s)]) is not None}
+        if clocks:
+            raw, _ = pyxdf.load_xdf(str(path), synchronize_clocks=False,
+                                    dejitter_timestamps=False)
     except Exception as err:  # noqa: BLE001 (pyxdf raises many kinds for a bad file)
         raise InputError(f"{path}: not a readable XDF recording ({type(err).__name__}).") \
             from None
+    if clocks:
+        by_id = {s["info"]["stream_id"]: s for s in raw}
+        for i, clock in clocks.items():
+            streams[i]["time_stamps"] = _synchronised(
+                by_id[streams[i]["info"]["stream_id"]], clock)
     return streams

@@ -27,7 +27,7 @@ import numpy as np
 
 from neurocoach._validate import InputError, check_float
 from neurocoach.bci.live.config import LabConfig
-from neurocoach.bci.live.recording import load_recording
+from neurocoach.bci.live.recording import declared_clock, load_recording
 from neurocoach.experiments.live.common import StreamClock, timing_description
 from neurocoach.experiments.live.session import (
     RESULTS_FILENAME,
@@ -76,11 +76,8 @@ def _stream_by_source(streams: list[dict]) -> dict[str, dict]:
 
 
 def _declared_speed(stream: dict) -> float:
-    try:
-        node = stream["info"]["desc"][0]["neurocoach"][0]
-        return float(node["speed"][0])
-    except (KeyError, IndexError, TypeError, ValueError):
-        return 1.0
+    clock = declared_clock(stream)
+    return 1.0 if clock is None else clock[0]
 
 
 class RecordingPlayer:
@@ -98,7 +95,10 @@ class RecordingPlayer:
 
     def __init__(self, path: Path, config: LabConfig, speed: float = 1.0,
                  first_stamp: float | None = None) -> None:
-        streams = _stream_by_source(load_recording(path))
+        eeg_id = config.streams["eeg"].source_id
+        # the session reads every input's stamps on the EEG's declared clock
+        streams = _stream_by_source(load_recording(
+            path, {spec.source_id: eeg_id for spec in config.streams.values()}))
         self.parts: dict[str, dict] = {}
         for role, spec in config.streams.items():
             if spec.source_id not in streams:
@@ -163,7 +163,7 @@ class RecordingPlayer:
                     out.set_channel_names(names)
                 except (KeyError, IndexError, TypeError):
                     pass
-                timing_description(out, self.clock)
+            timing_description(out, self.clock)  # every stream: its stamps' clock
             self._outlets[role] = StreamOutlet(out)
 
     def play(self, session: LiveSession | None = None) -> None:

@@ -46,6 +46,7 @@ from neurocoach.experiments.live.common import (
     StreamClock,
     TrialRecord,
     latency_summary,
+    timing_description,
     wait_for_fit,
 )
 from neurocoach.store import run_dir as rd
@@ -415,7 +416,10 @@ class LiveSession:
         suffix = self.output_suffix
         outs = output_streams(suffix)
         self._decisions = MarkerOutlet(outs["decisions"])
-        self._cues = MarkerOutlet(outs["cues"])
+        # stamped on the EEG's time base, which their description declares (as the
+        # virtual lab's streams do), so that a recording maps them as it maps the EEG
+        clock = self.clock
+        self._cues = MarkerOutlet(outs["cues"], lambda info: timing_description(info, clock))
         self._robot_out = MarkerOutlet(outs["robot"])
         self._screen = MarkerOutlet(outs["screen"])
         self.source = {role: {"name": i.info.name, "type": i.info.stype,

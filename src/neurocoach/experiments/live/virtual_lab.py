@@ -147,13 +147,17 @@ class VirtualLab:
         eeg.set_channel_units("volts")
         timing_description(eeg, self.clock)
         self._eeg = StreamOutlet(eeg, chunk_size=self.chunk)
-        self._markers = StreamOutlet(StreamInfo(f"{self.prefix}-markers", "Markers", 1, 0.0,
-                                                "string", f"{self.prefix}-markers"))
+        # every stream declares the clock its stamps are on (a recording maps each by it)
+        markers = StreamInfo(f"{self.prefix}-markers", "Markers", 1, 0.0, "string",
+                             f"{self.prefix}-markers")
+        timing_description(markers, self.clock)
+        self._markers = StreamOutlet(markers)
         self._tracker = None
         if self.paradigm == "seed000":
-            self._tracker = StreamOutlet(StreamInfo(f"{self.prefix}-tracker", "MoCap",
-                                                    THROW_CHANNELS, 0.0, "float64",
-                                                    f"{self.prefix}-tracker"))
+            tracker = StreamInfo(f"{self.prefix}-tracker", "MoCap", THROW_CHANNELS, 0.0,
+                                 "float64", f"{self.prefix}-tracker")
+            timing_description(tracker, self.clock)
+            self._tracker = StreamOutlet(tracker)
         outs = output_streams(self.listen_suffix)
         listen = ["decisions", "cues" if self.paradigm == "seed000" else "robot"]
         self._inputs = {}

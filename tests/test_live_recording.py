@@ -54,8 +54,8 @@ def test_a_stream_on_its_own_clock_gets_its_offsets_on_that_clock():
     clock_times = np.array([100.0, 105.0])  # local clock
     clock_values = np.array([1.0e-3, 1.1e-3])
     stamps = origin_stream_s + speed * np.array([0.5, 2.0, 4.5])  # 0.5-4.5 s in
-    raw = {"time_stamps": stamps, "clock_times": clock_times, "clock_values": clock_values}
-    got = _synchronised(raw, (speed, origin_stream_s, origin_local_s))
+    got = _synchronised(stamps, clock_times, clock_values, (speed, origin_stream_s,
+                                                           origin_local_s))
     local = origin_local_s + (stamps - origin_stream_s) / speed
     np.testing.assert_allclose(got - stamps, np.interp(local, clock_times, clock_values),
                                rtol=0, atol=1e-12)
@@ -63,12 +63,65 @@ def test_a_stream_on_its_own_clock_gets_its_offsets_on_that_clock():
     assert np.all(np.abs(np.polyval(np.polyfit(clock_times, clock_values, 1), stamps))
                   > 0.05)
     # no offset measured (a recording cut at once): the stamps as recorded
-    unmeasured = {"time_stamps": stamps, "clock_times": [], "clock_values": []}
-    assert np.array_equal(_synchronised(unmeasured, (speed, origin_stream_s, origin_local_s)),
-                          stamps)
+    clock = (speed, origin_stream_s, origin_local_s)
+    assert np.array_equal(_synchronised(stamps, [], [], clock), stamps)
+    # a timed-out measurement (+inf) is left out
+    np.testing.assert_allclose(
+        _synchronised(stamps, [100.0, 102.0, 105.0], [1.0e-3, np.inf, 1.1e-3], clock), got,
+        rtol=0, atol=1e-12)
 
 
-def test_a_recorded_clock_is_read_back_and_shared_by_a_stream_that_names_none(tmp_path):
+def _xdf_stream(stream_id, source_id, stamps, clock=None, offsets=((100.0, 1.0e-3),
+                                                                   (105.0, 1.1e-3))):
+    """A stream as pyxdf.load_xdf returns it (its fields this module reads)."""
+    desc = None
+    if clock is not None:
+        desc = {"neurocoach": [{"speed": [repr(clock[0])], "origin_stream_s": [repr(clock[1])],
+                                "origin_local_s": [repr(clock[2])]}]}
+    times, values = (np.array(v, float) for v in zip(*offsets, strict=True))
+    return {"info": {"stream_id": stream_id, "source_id": [source_id], "name": [source_id],
+                     "desc": [desc]},
+            "time_stamps": np.asarray(stamps, float), "time_series": [["m"]] * len(stamps),
+            "clock_times": times, "clock_values": values}
+
+
+def test_load_recording_maps_declared_clocks_and_those_same_clock_names(tmp_path,
+                                                                        monkeypatch):
+    import pyxdf
+
+    clock = (20.0, 5_000.0, 100.0)
+    stamps = [5_010.0, 5_040.0, 5_090.0]
+
+    def load_xdf(path, synchronize_clocks, dejitter_timestamps):
+        streams = [_xdf_stream(1, "lab-eeg", stamps, clock), _xdf_stream(2, "lab-markers",
+                                                                       stamps),
+                   _xdf_stream(3, "amplifier", [101.0, 104.0])]
+        if synchronize_clocks:  # pyxdf's line, read at the stamps
+            for s in streams:
+                line = np.polyfit(s["clock_times"], s["clock_values"], 1)
+                s["time_stamps"] = s["time_stamps"] + np.polyval(line, s["time_stamps"])
+        return streams, {}
+
+    monkeypatch.setattr(pyxdf, "load_xdf", load_xdf)
+    path = tmp_path / "recording.xdf"
+    path.touch()
+    local = clock[2] + (np.array(stamps) - clock[1]) / clock[0]
+    on_its_clock = np.array(stamps) + np.interp(local, [100.0, 105.0], [1.0e-3, 1.1e-3])
+    plain = {s["info"]["source_id"][0]: s["time_stamps"] for s in load_recording(path)}
+    shared = {s["info"]["source_id"][0]: s["time_stamps"]
+              for s in load_recording(path, {"lab-markers": "lab-eeg"})}
+    np.testing.assert_allclose(plain["lab-eeg"], on_its_clock, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(shared["lab-markers"], on_its_clock, rtol=0, atol=1e-9)
+    # no clock of its own and none named: pyxdf's, as for an amplifier's stream
+    assert np.abs(plain["lab-markers"] - on_its_clock).min() > 0.05
+    np.testing.assert_allclose(plain["amplifier"], [101.0 + 1.02e-3, 104.0 + 1.08e-3],
+                               rtol=0, atol=1e-9)
+
+
+def test_a_declared_clock_survives_a_real_recording(tmp_path):
+    """Through LabRecorder and pyxdf: the description is read back, the stamps are as
+    pushed (so short a recording has no offset measured: LabRecorder's first comes after
+    5 s; the mapping itself is tested above)."""
     from mne_lsl.lsl import StreamInfo, StreamOutlet, local_clock
 
     from neurocoach.experiments.live.common import StreamClock, timing_description
@@ -96,6 +149,5 @@ def test_a_recorded_clock_is_read_back_and_shared_by_a_stream_that_names_none(tm
         tmp_path / "recording.xdf", {silent.source_id: declaring.source_id})}
     assert declared_clock(streams[declaring.name]) == (20.0, origin + 300.0, origin)
     assert declared_clock(streams[silent.name]) is None
-    # loopback: the offsets are microseconds, and both streams get the same ones
     for name in (declaring.name, silent.name):
         np.testing.assert_allclose(streams[name]["time_stamps"], pushed, rtol=0, atol=1e-3)

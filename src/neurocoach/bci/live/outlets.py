@@ -14,7 +14,7 @@ stream (type ``Markers``)  one sample per
                            ``feedback/miss``, ``feedback/none``; at the end
                            ``complete``. Stamped on the EEG stream's time base
                            (the local clock for an amplifier, the virtual lab's
-                           own time above ``--speed 1``), fixation and go ahead
+                           own time above ``--speed 1``), state, fixation and go ahead
 ``neurocoach-robot``       robot command: ``{"move": <target>, "trial": k}``, ``{"halt":
                            reason}``
 ``neurocoach-screen``      cue the participant's screen drew, stamped when its frame

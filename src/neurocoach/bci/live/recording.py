@@ -39,6 +39,7 @@ logger = logging.getLogger(__name__)
 
 _PULL_INTERVAL_S = 0.5  # LabRecorder's chunk_interval: how often it pulls each stream
 _PULL_MARGIN_S = 0.3  # for a pull that a busy machine starts late
+_MAX_OFFSETS = 1_000  # Theil-Sen holds every pair: an 8-hour recording has 5,760 offsets
 
 
 def _labrecorder_cli() -> Path:
@@ -163,7 +164,8 @@ def _source_id(stream: dict) -> str:
     return (stream["info"].get("source_id") or [""])[0]
 
 
-def _synchronised(raw: dict, clock: tuple[float, float, float]) -> np.ndarray:
+def _synchronised(stamps: np.ndarray, clock_times: np.ndarray, clock_values: np.ndarray,
+                  clock: tuple[float, float, float]) -> np.ndarray:
     """A declared-clock stream's stamps with its clock offsets applied, shape (n_samples,).
 
     LabRecorder measures each offset at a time on the local clock; pyxdf fits the
@@ -171,16 +173,35 @@ def _synchronised(raw: dict, clock: tuple[float, float, float]) -> np.ndarray:
     on a faster clock lie far outside them (a replay then saw markers and EEG shifted
     by 2 ms against each other, half a sample at 256 Hz). Here the measurement times are
     first put on the stream's own clock, and the line is Theil-Sen's (scipy), robust to
-    one offset measured on a busy machine.
+    one offset measured on a busy machine (thinned to 1,000 offsets: it holds every
+    pair). Offsets that are not finite (a timed-out measurement) are left out.
+
+    Parameters
+    ----------
+    stamps : ndarray, shape (n_samples,)
+        As recorded, on the stream's clock.
+    clock_times, clock_values : ndarray, shape (n_offsets,)
+        LabRecorder's offset measurements: when (local clock) and how much (s).
+    clock : tuple of float
+        :func:`declared_clock`'s ``(speed, origin_stream_s, origin_local_s)``.
+
+    Returns
+    -------
+    ndarray, shape (n_samples,)
     """
     from scipy.stats import theilslopes
 
-    stamps = np.asarray(raw["time_stamps"], float)
-    values = np.asarray(raw.get("clock_values", []), float)
+    stamps = np.asarray(stamps, float)
+    times, values = np.asarray(clock_times, float), np.asarray(clock_values, float)
+    finite = np.isfinite(times) & np.isfinite(values)
+    times, values = times[finite], values[finite]
     if stamps.size == 0 or values.size == 0:
         return stamps
+    if values.size > _MAX_OFFSETS:
+        keep = np.linspace(0, values.size - 1, _MAX_OFFSETS).round().astype(int)
+        times, values = times[keep], values[keep]
     speed, origin_stream_s, origin_local_s = clock
-    at = origin_stream_s + (np.asarray(raw["clock_times"], float) - origin_local_s) * speed
+    at = origin_stream_s + (times - origin_local_s) * speed
     if values.size == 1 or np.ptp(at) == 0:
         return stamps + float(np.median(values))
     slope, intercept = theilslopes(values, at)[:2]
@@ -212,12 +233,19 @@ def load_recording(path: str | Path, same_clock: dict[str, str] | None = None) -
     path = Path(path)
     try:
         streams, _ = pyxdf.load_xdf(str(path), synchronize_clocks=True, dejitter_timestamps=False)
-        declared = {_source_id(s): declared_clock(s) for s in streams}
-        for source_id, other in (same_clock or {}).items():
-            if declared.get(source_id) is None and source_id in declared:
-                declared[source_id] = declared.get(other)
-        clocks = {i: c for i, s in enumerate(streams)
-                  if (c := declared[_source_id(s)]) is not None}
+        # by pyxdf's own stream ids (unique), each stream's declared clock, or the one
+        # ``same_clock`` names for it
+        by_source = {}
+        for s in streams:
+            by_source.setdefault(_source_id(s), s)
+        clocks = {}
+        for s in streams:
+            clock = declared_clock(s)
+            other = (same_clock or {}).get(_source_id(s))
+            if clock is None and other in by_source:
+                clock = declared_clock(by_source[other])
+            if clock is not None:
+                clocks[s["info"]["stream_id"]] = clock
         if clocks:
             raw, _ = pyxdf.load_xdf(str(path), synchronize_clocks=False,
                                     dejitter_timestamps=False)
@@ -225,8 +253,15 @@ def load_recording(path: str | Path, same_clock: dict[str, str] | None = None) -
         raise InputError(f"{path}: not a readable XDF recording ({type(err).__name__}).") \
             from None
     if clocks:
-        by_id = {s["info"]["stream_id"]: s for s in raw}
-        for i, clock in clocks.items():
-            streams[i]["time_stamps"] = _synchronised(
-                by_id[streams[i]["info"]["stream_id"]], clock)
+        recorded = {s["info"]["stream_id"]: s["time_stamps"] for s in raw}
+        for s in streams:
+            clock = clocks.get(s["info"]["stream_id"])
+            if clock is None:
+                continue
+            # the offsets pyxdf kept, and as many stamps as it kept samples (it drops a
+            # corrupt tail when it synchronises)
+            n = len(s["time_stamps"])
+            s["time_stamps"] = _synchronised(
+                np.asarray(recorded[s["info"]["stream_id"]], float)[:n],
+                s.get("clock_times", []), s.get("clock_values", []), clock)
     return streams

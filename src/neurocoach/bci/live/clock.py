@@ -8,6 +8,16 @@ two clocks, in parts per million) and takes the residuals' spread as the offset'
 uncertainty; a drift beyond :data:`MAX_DRIFT_PPM` or an uncertainty beyond
 :data:`MAX_UNCERTAINTY_S` is a warning the operator sees. Written by hand: a few lines
 of least squares over liblsl's measurements.
+
+A virtual lab (or a replay) may play faster than real time. It says so in each of
+its streams' descriptions (``<neurocoach><speed>``, ``<origin_stream_s>``,
+``<origin_local_s>``): its time stamps run on a stream clock that advances ``speed``
+times faster than the local clock from those origins. :class:`StreamClock` maps a
+stream time stamp to the local clock, so a decision's latency is measured from the
+moment its window's last sample was sent, at any speed; a real amplifier has no such
+description and its stamps are the local clock itself (after LSL's clock correction).
+:func:`timing_description` writes it, :meth:`StreamClock.from_info` reads it from a live
+stream and :meth:`StreamClock.from_recorded` from a recorded one.
 """
 
 from __future__ import annotations
@@ -17,7 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MAX_DRIFT_PPM", "MAX_UNCERTAINTY_S", "ClockMonitor", "ClockReport"]
+__all__ = ["MAX_DRIFT_PPM", "MAX_UNCERTAINTY_S", "ClockMonitor", "ClockReport", "StreamClock",
+           "timing_description"]
 
 #: A drift beyond this (parts per million) is reported.
 MAX_DRIFT_PPM = 50.0
@@ -89,3 +100,57 @@ class ClockMonitor:
         slope, intercept = np.polyfit(t - t[0], y, 1)
         residual = y - (slope * (t - t[0]) + intercept)
         return ClockReport(offset, float(slope * 1e6), float(np.std(residual, ddof=2)), n)
+
+
+@dataclass(frozen=True)
+class StreamClock:
+    """A source's time base: ``local = origin_local_s + (stamp - origin_stream_s) / speed``."""
+
+    speed: float = 1.0
+    origin_stream_s: float = 0.0
+    origin_local_s: float = 0.0
+
+    @classmethod
+    def from_info(cls, info) -> StreamClock:
+        """The time base an LSL stream's description declares (identity when none)."""
+        try:
+            node = info.desc.child("neurocoach")
+            if node.empty():
+                return cls()
+            return cls(float(node.child_value("speed")),
+                       float(node.child_value("origin_stream_s")),
+                       float(node.child_value("origin_local_s")))
+        except (ValueError, AttributeError):
+            return cls()
+
+    @classmethod
+    def from_recorded(cls, stream: dict) -> StreamClock:
+        """The time base a recorded stream declares (a :func:`pyxdf.load_xdf` stream;
+        identity when none)."""
+        try:
+            node = stream["info"]["desc"][0]["neurocoach"][0]
+            return cls(*(float(node[key][0])
+                         for key in ("speed", "origin_stream_s", "origin_local_s")))
+        except (KeyError, IndexError, TypeError, ValueError):
+            return cls()
+
+    @property
+    def is_local(self) -> bool:
+        """The stamps are the local clock itself (an amplifier's, or real time)."""
+        return self.speed == 1.0 and self.origin_stream_s == self.origin_local_s
+
+    def to_local(self, stamp_s: float) -> float:
+        """The local-clock time of a stream time stamp."""
+        return self.origin_local_s + (float(stamp_s) - self.origin_stream_s) / self.speed
+
+    def to_stream(self, local_s: float) -> float:
+        """The stream time stamp of a local-clock time."""
+        return self.origin_stream_s + (float(local_s) - self.origin_local_s) * self.speed
+
+
+def timing_description(info, clock: StreamClock) -> None:
+    """Write ``clock`` into an outlet's stream description (before the outlet exists)."""
+    node = info.desc.append_child("neurocoach")
+    node.append_child_value("speed", repr(float(clock.speed)))
+    node.append_child_value("origin_stream_s", repr(float(clock.origin_stream_s)))
+    node.append_child_value("origin_local_s", repr(float(clock.origin_local_s)))

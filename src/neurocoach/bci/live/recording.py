@@ -32,8 +32,9 @@ import numpy as np
 
 from neurocoach._processes import dies_with_this_process
 from neurocoach._validate import InputError
+from neurocoach.bci.live.clock import StreamClock
 
-__all__ = ["XDFRecorder", "declared_clock", "load_recording"]
+__all__ = ["XDFRecorder", "load_recording"]
 
 logger = logging.getLogger(__name__)
 
@@ -136,36 +137,12 @@ class XDFRecorder:
                 self._process.kill()
 
 
-def declared_clock(stream: dict) -> tuple[float, float, float] | None:
-    """The time base a recorded stream's description declares, if not the local clock.
-
-    The virtual lab and a replay stamp their streams on a clock of their own (``local =
-    origin_local_s + (stamp - origin_stream_s) / speed``) and say so in the stream's
-    ``desc/neurocoach``.
-
-    Returns
-    -------
-    tuple of float or None
-        ``(speed, origin_stream_s, origin_local_s)``; None for a stream stamped on its
-        machine's local clock (an amplifier's).
-    """
-    try:
-        node = stream["info"]["desc"][0]["neurocoach"][0]
-        speed, origin_stream_s, origin_local_s = (
-            float(node[key][0]) for key in ("speed", "origin_stream_s", "origin_local_s"))
-    except (KeyError, IndexError, TypeError, ValueError):
-        return None
-    if speed == 1.0 and origin_stream_s == origin_local_s:
-        return None
-    return speed, origin_stream_s, origin_local_s
-
-
 def _source_id(stream: dict) -> str:
     return (stream["info"].get("source_id") or [""])[0]
 
 
 def _synchronised(stamps: np.ndarray, clock_times: np.ndarray, clock_values: np.ndarray,
-                  clock: tuple[float, float, float]) -> np.ndarray:
+                  clock: StreamClock) -> np.ndarray:
     """A declared-clock stream's stamps with its clock offsets applied, shape (n_samples,).
 
     LabRecorder measures each offset at a time on the local clock; pyxdf fits the
@@ -182,8 +159,8 @@ def _synchronised(stamps: np.ndarray, clock_times: np.ndarray, clock_values: np.
         As recorded, on the stream's clock.
     clock_times, clock_values : ndarray, shape (n_offsets,)
         LabRecorder's offset measurements: when (local clock) and how much (s).
-    clock : tuple of float
-        :func:`declared_clock`'s ``(speed, origin_stream_s, origin_local_s)``.
+    clock : StreamClock
+        The clock the stream declares.
 
     Returns
     -------
@@ -200,8 +177,7 @@ def _synchronised(stamps: np.ndarray, clock_times: np.ndarray, clock_values: np.
     if values.size > _MAX_OFFSETS:
         keep = np.linspace(0, values.size - 1, _MAX_OFFSETS).round().astype(int)
         times, values = times[keep], values[keep]
-    speed, origin_stream_s, origin_local_s = clock
-    at = origin_stream_s + (times - origin_local_s) * speed
+    at = np.array([clock.to_stream(t) for t in times])
     if values.size == 1 or np.ptp(at) == 0:
         return stamps + float(np.median(values))
     slope, intercept = theilslopes(values, at)[:2]
@@ -211,8 +187,9 @@ def _synchronised(stamps: np.ndarray, clock_times: np.ndarray, clock_values: np.
 def load_recording(path: str | Path, same_clock: dict[str, str] | None = None) -> list[dict]:
     """The streams of an XDF recording (:func:`pyxdf.load_xdf`, clocks synchronised).
 
-    A stream on a clock of its own (:func:`declared_clock`) has its offsets applied on
-    that clock (:func:`_synchronised`); the others as pyxdf applies them.
+    A stream on a clock of its own (:meth:`StreamClock.from_recorded`: the virtual
+    lab's, a replay's) has its offsets applied on that clock (:func:`_synchronised`);
+    the others as pyxdf applies them.
 
     Parameters
     ----------
@@ -240,11 +217,11 @@ def load_recording(path: str | Path, same_clock: dict[str, str] | None = None) -
             by_source.setdefault(_source_id(s), s)
         clocks = {}
         for s in streams:
-            clock = declared_clock(s)
+            clock = StreamClock.from_recorded(s)
             other = (same_clock or {}).get(_source_id(s))
-            if clock is None and other in by_source:
-                clock = declared_clock(by_source[other])
-            if clock is not None:
+            if clock.is_local and other in by_source:
+                clock = StreamClock.from_recorded(by_source[other])
+            if not clock.is_local:
                 clocks[s["info"]["stream_id"]] = clock
         if clocks:
             raw, _ = pyxdf.load_xdf(str(path), synchronize_clocks=False,

@@ -1,12 +1,8 @@
 """What both live paradigms share: the source's time base, trial records, latency figures.
 
-A virtual lab (or a replay) may play faster than real time. It says so in its EEG
-stream's description (``<neurocoach><speed>``, ``<origin_stream_s>``,
-``<origin_local_s>``): its time stamps run on a stream clock that advances ``speed``
-times faster than the local clock from those origins. :class:`StreamClock` maps a
-stream time stamp to the local clock, so a decision's latency is measured from the
-moment its window's last sample was sent, at any speed; a real amplifier has no such
-description and its stamps are the local clock itself (after LSL's clock correction).
+The time base, :class:`StreamClock` (and :func:`timing_description`, which declares it),
+lives in :mod:`neurocoach.bci.live.clock`, where a recording's loader reads it too; it
+is imported here for the paradigms.
 """
 
 from __future__ import annotations
@@ -22,6 +18,7 @@ from typing import Any
 import numpy as np
 import sklearn
 
+from neurocoach.bci.live.clock import StreamClock, timing_description
 from neurocoach.store.run_dir import remove_partial_writes
 
 __all__ = ["StreamClock", "TrialRecord", "confirm_fit", "discard_unconfirmed", "fast_checks",
@@ -29,44 +26,6 @@ __all__ = ["StreamClock", "TrialRecord", "confirm_fit", "discard_unconfirmed", "
            "wait_for_fit"]
 
 logger = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class StreamClock:
-    """A source's time base: ``local = origin_local_s + (stamp - origin_stream_s) / speed``."""
-
-    speed: float = 1.0
-    origin_stream_s: float = 0.0
-    origin_local_s: float = 0.0
-
-    @classmethod
-    def from_info(cls, info) -> StreamClock:
-        """The time base an LSL stream's description declares (identity when none)."""
-        try:
-            node = info.desc.child("neurocoach")
-            if node.empty():
-                return cls()
-            return cls(float(node.child_value("speed")),
-                       float(node.child_value("origin_stream_s")),
-                       float(node.child_value("origin_local_s")))
-        except (ValueError, AttributeError):
-            return cls()
-
-    def to_local(self, stamp_s: float) -> float:
-        """The local-clock time of a stream time stamp."""
-        return self.origin_local_s + (float(stamp_s) - self.origin_stream_s) / self.speed
-
-    def to_stream(self, local_s: float) -> float:
-        """The stream time stamp of a local-clock time."""
-        return self.origin_stream_s + (float(local_s) - self.origin_local_s) * self.speed
-
-
-def timing_description(info, clock: StreamClock) -> None:
-    """Write ``clock`` into an outlet's stream description (before the outlet exists)."""
-    node = info.desc.append_child("neurocoach")
-    node.append_child_value("speed", repr(float(clock.speed)))
-    node.append_child_value("origin_stream_s", repr(float(clock.origin_stream_s)))
-    node.append_child_value("origin_local_s", repr(float(clock.origin_local_s)))
 
 
 @dataclass

@@ -27,7 +27,7 @@ import numpy as np
 
 from neurocoach._validate import InputError, check_float
 from neurocoach.bci.live.config import LabConfig
-from neurocoach.bci.live.recording import declared_clock, load_recording
+from neurocoach.bci.live.recording import load_recording
 from neurocoach.experiments.live.common import StreamClock, timing_description
 from neurocoach.experiments.live.session import (
     RESULTS_FILENAME,
@@ -75,11 +75,6 @@ def _stream_by_source(streams: list[dict]) -> dict[str, dict]:
     return out
 
 
-def _declared_speed(stream: dict) -> float:
-    clock = declared_clock(stream)
-    return 1.0 if clock is None else clock[0]
-
-
 class RecordingPlayer:
     """Publish one recording part's input streams again, with their recorded timing.
 
@@ -105,7 +100,7 @@ class RecordingPlayer:
                 raise InputError(f"{path}: no recorded stream with source_id "
                                  f"{spec.source_id!r} ({role}); it cannot be replayed.")
             self.parts[role] = streams[spec.source_id]
-        self.speed = float(_declared_speed(self.parts["eeg"])) * check_float(
+        self.speed = StreamClock.from_recorded(self.parts["eeg"]).speed * check_float(
             "speed", speed, min_value=0.01, max_value=10_000.0)
         self.config = config
         self.done = threading.Event()
